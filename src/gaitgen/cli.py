@@ -1,0 +1,229 @@
+"""The `gaitgen` command line: one sub-command per job, `--json` for machines, exit 2 on bad input."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+from typing import Any, Callable
+
+from gaitgen.errors import UsageError
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports bad arguments as one line and exit code 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        raise UsageError(f"{self.prog}: {message}")
+
+
+def _emit(summary: dict[str, Any], as_json: bool, human: Callable[[dict[str, Any]], None]) -> None:
+    if as_json:
+        print(json.dumps(summary))
+    else:
+        human(summary)
+
+
+def _print_pairs(summary: dict[str, Any]) -> None:
+    width = max(len(k) for k in summary)
+    for key, value in summary.items():
+        if isinstance(value, float):
+            value = f"{value:.4g}"
+        print(f"{key:<{width}}  {value}")
+
+
+def _positive(kind: type, name: str) -> Callable[[str], Any]:
+    def parse(text: str) -> Any:
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
+        if not value > 0:
+            raise argparse.ArgumentTypeError(f"{name} must be > 0, got {text}")
+        return value
+
+    return parse
+
+
+# --- commands ------------------------------------------------------------------------------
+
+def _robot():
+    from gaitgen.robots import load
+
+    return load("nao")
+
+
+def cmd_model(args: argparse.Namespace) -> None:
+    import mujoco
+
+    robot = _robot()
+    if args.export:
+        from gaitgen.report.render import writable
+
+        path = writable(Path(args.export))
+        tmp = path.with_name(f".{path.name}.partial")
+        tmp.write_text(robot.to_xml())
+        tmp.replace(path)
+    joints = [
+        {"name": j.name, "lower_rad": j.lower, "upper_rad": j.upper, "max_torque_nm": j.max_torque,
+         "max_speed_rad_s": j.max_speed}
+        for j in robot.biped.actuated
+    ]
+    summary = {
+        "robot": robot.biped.name,
+        "dof": len(joints),
+        "mass_kg": float(mujoco.mj_getTotalmass(robot.model)),
+        "bodies": robot.model.nbody - 1,
+        "timestep_s": robot.model.opt.timestep,
+        "control_period_s": robot.biped.physics.control_period,
+        "integrator": mujoco.mjtIntegrator(robot.model.opt.integrator).name.removeprefix("mjINT_").lower(),
+        "slaved": dict(robot.biped.slaved),
+        "joints": joints,
+    }
+    if args.export:
+        summary["exported"] = args.export
+
+    def human(s: dict[str, Any]) -> None:
+        print(f"{s['robot']}: {s['dof']} DoF, {s['mass_kg']:.3f} kg, {s['bodies']} links, "
+              f"step {s['timestep_s'] * 1e3:g} ms ({s['integrator']}), control every {s['control_period_s'] * 1e3:g} ms")
+        print(f"{'joint':<16}{'range (rad)':>20}{'max torque (N m)':>18}{'max speed (rad/s)':>19}")
+        for j in s["joints"]:
+            print(f"{j['name']:<16}{j['lower_rad']:>+9.4f} .. {j['upper_rad']:<+8.4f}{j['max_torque_nm']:>16.3f}{j['max_speed_rad_s']:>19.3f}")
+        for follower, leader in s["slaved"].items():
+            print(f"{follower} is slaved to {leader}")
+        if "exported" in s:
+            print(f"wrote {s['exported']} (open it with: python -m mujoco.viewer --mjcf {s['exported']})")
+
+    _emit(summary, args.json, human)
+
+
+def _add_model(sub: argparse._SubParsersAction) -> None:
+    parser = sub.add_parser("model", help="the robot's joints, DoF and mass; export it as MJCF")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--export", metavar="PATH", help="write a standalone MJCF file of the robot")
+    parser.set_defaults(func=cmd_model)
+
+
+def cmd_stand(args: argparse.Namespace) -> None:
+    from gaitgen.sim.stand import stand
+
+    report = stand(_robot(), args.seconds).to_dict()
+    _emit(report, args.json, _print_pairs)
+
+
+def _add_stand(sub: argparse._SubParsersAction) -> None:
+    parser = sub.add_parser("stand", help="simulate the robot holding its stand pose")
+    parser.add_argument("--seconds", type=_positive(float, "--seconds"), default=10.0, help="duration (default 10)")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.set_defaults(func=cmd_stand)
+
+
+def cmd_view(args: argparse.Namespace) -> None:
+    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise UsageError("no display found (DISPLAY is unset): use `gaitgen snapshot` or `gaitgen replay --video` instead")
+    import mujoco.viewer
+
+    robot = _robot()
+    mujoco.viewer.launch(robot.model, robot.new_data())
+
+
+def _add_view(sub: argparse._SubParsersAction) -> None:
+    parser = sub.add_parser("view", help="open MuJoCo's interactive viewer on the robot (needs a display)")
+    parser.set_defaults(func=cmd_view)
+
+
+def cmd_snapshot(args: argparse.Namespace) -> None:
+    from gaitgen.report.render import frames, save_png, writable
+
+    path = writable(Path(args.out))
+    if path.suffix.lower() != ".png":
+        raise UsageError(f"--out must end in .png, got {args.out}")
+    robot = _robot()
+    save_png(next(iter(frames(robot, [robot.stand_qpos], args.width, args.height))), path)
+    print(f"wrote {path}")
+
+
+def _add_snapshot(sub: argparse._SubParsersAction) -> None:
+    parser = sub.add_parser("snapshot", help="render a picture of the standing robot (headless)")
+    parser.add_argument("--out", required=True, metavar="PATH.png", help="image file to write")
+    parser.add_argument("--width", type=_positive(int, "--width"), default=640)
+    parser.add_argument("--height", type=_positive(int, "--height"), default=480)
+    parser.set_defaults(func=cmd_snapshot)
+
+
+def cmd_bench(args: argparse.Namespace) -> None:
+    from gaitgen import bench
+
+    if args.physics:
+        summary = bench.physics(_robot())
+    else:
+        summary = bench.engine(_robot())
+    _emit(summary, args.json, _print_pairs)
+
+
+def _add_bench(sub: argparse._SubParsersAction) -> None:
+    parser = sub.add_parser("bench", help="throughput benchmarks (ratios against a baseline in the same process)")
+    parser.add_argument("--physics", action="store_true", help="plain physics: steps/s at 1 and 2 threads")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.set_defaults(func=cmd_bench)
+
+
+
+def cmd_experiment(args: argparse.Namespace) -> None:
+    from gaitgen.experiments import registry
+
+    experiment = registry()[args.name]
+    out = Path(args.out or Path("runs") / "experiments" / args.name)
+    out.mkdir(parents=True, exist_ok=True)
+    summary = experiment.run(args, out)
+    summary.setdefault("out", str(out))
+    _emit(summary, args.json, _print_pairs)
+
+
+def _add_experiment(sub: argparse._SubParsersAction) -> None:
+    from gaitgen.experiments import registry
+
+    parser = sub.add_parser("experiment", help="run one of the thesis' experiments")
+    names = parser.add_subparsers(dest="name", required=True, metavar="NAME", parser_class=_Parser)
+    for name, experiment in registry().items():
+        one = names.add_parser(name, help=experiment.help, description=experiment.help)
+        one.add_argument("--out", help="directory for the plot and CSV (default runs/experiments/NAME)")
+        one.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+        experiment.add_arguments(one)
+        one.set_defaults(func=cmd_experiment)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="gaitgen", description=__doc__)
+    from gaitgen import __version__
+
+    parser.add_argument("--version", action="version", version=f"gaitgen {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=_Parser)
+    for add in _COMMANDS:
+        add(sub)
+    return parser
+
+
+_COMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [
+    _add_model, _add_stand, _add_view, _add_snapshot, _add_bench, _add_experiment,
+]
+
+
+def main(argv: list[str] | None = None) -> int:
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    try:
+        args = build_parser().parse_args(argv)
+        args.func(args)
+    except UsageError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""Pictures of runs: snapshots, videos, plots and the HTML report."""

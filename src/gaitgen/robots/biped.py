@@ -1,0 +1,292 @@
+"""A biped as data, and the one builder that turns such data into a MuJoCo model.
+
+A robot is a table of links (mass, centre of mass, inertia, collision shapes) and joints
+(parent, origin, axis, range, motor limits). `build_spec` assembles it with `mujoco.MjSpec`
+(no hand-written XML); everything the rest of gaitgen needs to know about a robot is on
+`Biped` and on the compiled `RobotModel`, so a second biped is just another table.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+import mujoco
+import numpy as np
+
+Vec3 = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Shape:
+    """A collision/visual primitive in its link's frame (sizes as MuJoCo takes them)."""
+
+    kind: Literal["box", "capsule", "sphere"]
+    size: tuple[float, ...]
+    pos: Vec3 = (0.0, 0.0, 0.0)
+    fromto: tuple[float, float, float, float, float, float] | None = None
+    rgba: tuple[float, float, float, float] = (0.85, 0.85, 0.88, 1.0)
+
+
+@dataclass(frozen=True)
+class Link:
+    name: str
+    mass: float
+    com: Vec3
+    inertia: tuple[float, float, float, float, float, float]  # Ixx Iyy Izz Ixy Ixz Iyz about the CoM
+    shapes: tuple[Shape, ...] = ()
+
+
+@dataclass(frozen=True)
+class Joint:
+    """A hinge; `origin` is where it sits in the parent link's frame. `fixed` welds the child."""
+
+    name: str
+    parent: str
+    child: str
+    origin: Vec3
+    axis: Vec3 = (0.0, 0.0, 1.0)
+    lower: float = 0.0
+    upper: float = 0.0
+    max_torque: float = 0.0
+    max_speed: float = 0.0
+    fixed: bool = False
+
+
+@dataclass(frozen=True)
+class ServoSettings:
+    """Position-servo parameters shared by every motor (joint damping, rotor inertia, ...)."""
+
+    kp: float
+    damping: float
+    armature: float
+    frictionloss: float
+
+
+@dataclass(frozen=True)
+class Foot:
+    body: str
+    sole_size: Vec3  # full length, width, thickness (m)
+    sole_centre: Vec3  # centre of the sole box's *bottom face* in the foot frame
+    fsr: tuple[tuple[str, float, float], ...]  # (sensor name, x, y) in the sole plane
+
+
+@dataclass(frozen=True)
+class Physics:
+    """Simulation settings, chosen by `benchmarks/timestep.py` (figures in the README)."""
+
+    timestep: float = 0.005
+    integrator: str = "implicitfast"
+    control_period: float = 0.01
+    floor_friction: tuple[float, float, float] = (1.0, 0.005, 0.0001)
+    iterations: int = 50
+    ls_iterations: int = 10
+
+
+@dataclass(frozen=True)
+class Biped:
+    """Everything gaitgen knows about one robot. Joint order = actuator order."""
+
+    name: str
+    root: str
+    links: tuple[Link, ...]
+    joints: tuple[Joint, ...]
+    feet: tuple[Foot, Foot]  # left, right
+    servo: ServoSettings
+    stand_pose: dict[str, float]
+    slaved: dict[str, str] = field(default_factory=dict)  # joint -> the joint it equals
+    imu_pos: Vec3 = (0.0, 0.0, 0.0)
+    gyro_pos: Vec3 = (0.0, 0.0, 0.0)
+    physics: Physics = Physics()
+
+    @property
+    def actuated(self) -> tuple[Joint, ...]:
+        return tuple(j for j in self.joints if not j.fixed and j.name not in self.slaved)
+
+    @property
+    def hinges(self) -> tuple[Joint, ...]:
+        return tuple(j for j in self.joints if not j.fixed)
+
+    @property
+    def mass(self) -> float:
+        return float(sum(link.mass for link in self.links))
+
+    def joint(self, name: str) -> Joint:
+        for joint in self.joints:
+            if joint.name == name:
+                return joint
+        raise KeyError(name)
+
+
+# Contact filter: robot parts touch only the floor, except that one leg touches the other
+# (feet and shins can't pass through each other). See MuJoCo's contype/conaffinity rule.
+_FLOOR = (1, 1)
+_BODY = (2, 1)
+_LEFT_LEG = (2 | 4, 1 | 8)
+_RIGHT_LEG = (2 | 8, 1 | 4)
+_GEOM_TYPES = {
+    "box": mujoco.mjtGeom.mjGEOM_BOX,
+    "capsule": mujoco.mjtGeom.mjGEOM_CAPSULE,
+    "sphere": mujoco.mjtGeom.mjGEOM_SPHERE,
+}
+_INTEGRATORS = {
+    "euler": mujoco.mjtIntegrator.mjINT_EULER,
+    "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+    "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
+    "rk4": mujoco.mjtIntegrator.mjINT_RK4,
+}
+
+
+def _leg_of(biped: Biped, link: str) -> tuple[int, int]:
+    """Which contact group a link's shapes are in: walk up from the foot bodies' chains."""
+    children = {j.child: j.parent for j in biped.joints}
+    for foot, group in zip(biped.feet, (_LEFT_LEG, _RIGHT_LEG)):
+        name = foot.body
+        chain = []
+        while name in children and name != biped.root:
+            chain.append(name)
+            name = children[name]
+        # only the shin and the foot of each leg collide with the other leg
+        if link in chain[:3]:
+            return group
+    return _BODY
+
+
+def build_spec(biped: Biped, physics: Physics | None = None, servo: ServoSettings | None = None) -> mujoco.MjSpec:
+    """Assemble the robot, a floor, servos, sensors and the stand keyframe as an MjSpec."""
+    physics = physics or biped.physics
+    servo = servo or biped.servo
+    spec = mujoco.MjSpec()
+    spec.modelname = biped.name
+    spec.compiler.degree = False  # every angle below is in radians
+    spec.compiler.autolimits = True
+    spec.option.timestep = physics.timestep
+    spec.option.integrator = _INTEGRATORS[physics.integrator]
+    spec.option.iterations = physics.iterations
+    spec.option.ls_iterations = physics.ls_iterations
+    spec.visual.global_.offwidth = 1280
+    spec.visual.global_.offheight = 720
+
+    _add_floor(spec, physics)
+    links = {link.name: link for link in biped.links}
+    bodies = {biped.root: _add_link(spec.worldbody, links[biped.root], (0, 0, 0), biped)}
+    bodies[biped.root].add_freejoint(name="root")
+    bodies[biped.root].add_site(name="imu", pos=biped.imu_pos, size=[0.005, 0, 0])
+    bodies[biped.root].add_site(name="gyro", pos=biped.gyro_pos, size=[0.005, 0, 0])
+    for joint in biped.joints:  # parents come before children in the table
+        body = _add_link(bodies[joint.parent], links[joint.child], joint.origin, biped)
+        bodies[joint.child] = body
+        if joint.fixed:
+            continue
+        body.add_joint(
+            name=joint.name,
+            type=mujoco.mjtJoint.mjJNT_HINGE,
+            axis=joint.axis,
+            range=[joint.lower, joint.upper],
+            damping=servo.damping,
+            armature=servo.armature,
+            frictionloss=servo.frictionloss,
+        )
+    for foot in biped.feet:
+        _add_sole(bodies[foot.body], foot, biped)
+    for follower, leader in biped.slaved.items():
+        spec.add_equality(
+            type=mujoco.mjtEq.mjEQ_JOINT, name1=follower, name2=leader, data=np.r_[0, 1, 0, 0, 0, np.zeros(7)]
+        )
+    for joint in biped.actuated:
+        _add_servo(spec, joint, servo)
+    _add_sensors(spec, biped)
+    bodies[biped.root].add_camera(
+        name="track", mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM, pos=[0.9, -0.9, 0.35],
+        xyaxes=[0.7071, 0.7071, 0, -0.15, 0.15, 0.98],
+    )
+    return spec
+
+
+def _add_floor(spec: mujoco.MjSpec, physics: Physics) -> None:
+    grid = spec.add_texture(
+        name="grid", type=mujoco.mjtTexture.mjTEXTURE_2D, builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
+        rgb1=[0.22, 0.42, 0.25], rgb2=[0.26, 0.48, 0.29], width=256, height=256,
+    )
+    spec.add_material(name="grid", textures=["", grid.name], texrepeat=[8, 8], reflectance=0.05)
+    spec.worldbody.add_light(pos=[0, 0, 3], dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, diffuse=[0.7, 0.7, 0.7])
+    spec.worldbody.add_geom(
+        name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05], material="grid",
+        friction=physics.floor_friction, contype=_FLOOR[0], conaffinity=_FLOOR[1], condim=3,
+    )
+
+
+def _add_link(parent: mujoco.MjsBody, link: Link, origin: Vec3, biped: Biped) -> mujoco.MjsBody:
+    body = parent.add_body(name=link.name, pos=origin)
+    body.explicitinertial = True
+    body.mass = link.mass
+    body.ipos = link.com
+    body.fullinertia = link.inertia
+    contype, conaffinity = _leg_of(biped, link.name)
+    for index, shape in enumerate(link.shapes):
+        geom = body.add_geom(
+            name=f"{link.name}_{index}", type=_GEOM_TYPES[shape.kind], rgba=shape.rgba,
+            contype=contype, conaffinity=conaffinity, mass=0, condim=3,
+        )
+        geom.size[: len(shape.size)] = shape.size
+        if shape.fromto is not None:
+            geom.fromto = shape.fromto
+        else:
+            geom.pos = shape.pos
+    return body
+
+
+def _add_sole(body: mujoco.MjsBody, foot: Foot, biped: Biped) -> None:
+    """The sole box, and one touch site per FSR covering that FSR's quadrant of the sole.
+
+    MuJoCo puts box-plane contacts at the sole's corners, so each sensor sums the normal
+    force of the contacts in its quadrant: together the four see the whole foot's load.
+    """
+    length, width, thickness = foot.sole_size
+    cx, cy, bottom = foot.sole_centre
+    contype, conaffinity = _leg_of(biped, foot.body)
+    body.add_geom(
+        name=f"{foot.body}_sole", type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=[length / 2, width / 2, thickness / 2], pos=[cx, cy, bottom + thickness / 2],
+        rgba=[0.3, 0.3, 0.35, 1], contype=contype, conaffinity=conaffinity, mass=0, condim=3,
+    )
+    margin = 0.01
+    for name, x, y in foot.fsr:
+        sx, sy = np.sign(x - cx), np.sign(y - cy)
+        hx, hy = length / 4 + margin / 2, width / 4 + margin / 2
+        body.add_site(
+            name=name, type=mujoco.mjtGeom.mjGEOM_BOX, size=[hx, hy, 0.01],
+            pos=[cx + sx * hx, cy + sy * hy, bottom], rgba=[0.9, 0.5, 0.1, 0.0],
+        )
+
+
+def _add_servo(spec: mujoco.MjSpec, joint: Joint, servo: ServoSettings) -> None:
+    """Position servo: force = kp (target - q), clipped to the motor's max torque.
+
+    The joint's damping (from the servo settings) supplies the velocity term, so the
+    actuator itself is a pure P controller, as the identified Nao servo is.
+    """
+    actuator = spec.add_actuator(name=joint.name, target=joint.name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
+    actuator.gaintype = mujoco.mjtGain.mjGAIN_FIXED
+    actuator.biastype = mujoco.mjtBias.mjBIAS_AFFINE
+    actuator.gainprm[0] = servo.kp
+    actuator.biasprm[:3] = [0.0, -servo.kp, 0.0]
+    actuator.ctrlrange = [joint.lower, joint.upper]
+    actuator.ctrllimited = True
+    actuator.forcerange = [-joint.max_torque, joint.max_torque]
+    actuator.forcelimited = True
+
+
+def _add_sensors(spec: mujoco.MjSpec, biped: Biped) -> None:
+    site = mujoco.mjtObj.mjOBJ_SITE
+    spec.add_sensor(name="accelerometer", type=mujoco.mjtSensor.mjSENS_ACCELEROMETER, objtype=site, objname="imu")
+    spec.add_sensor(name="gyro", type=mujoco.mjtSensor.mjSENS_GYRO, objtype=site, objname="gyro")
+    spec.add_sensor(name="orientation", type=mujoco.mjtSensor.mjSENS_FRAMEQUAT, objtype=site, objname="imu")
+    for foot in biped.feet:
+        for name, _, _ in foot.fsr:
+            spec.add_sensor(name=name, type=mujoco.mjtSensor.mjSENS_TOUCH, objtype=site, objname=name)
+    for joint in biped.hinges:
+        spec.add_sensor(
+            name=f"q_{joint.name}", type=mujoco.mjtSensor.mjSENS_JOINTPOS,
+            objtype=mujoco.mjtObj.mjOBJ_JOINT, objname=joint.name,
+        )

@@ -1,0 +1,29 @@
+"""Torso posture from simulated states, vectorised over any leading batch/time shape.
+
+One definition of "fallen" serves the stand check, the supervisor and the replay.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+FALL_HEIGHT_FRACTION = 0.6
+FALL_TILT_RAD = np.deg2rad(50.0)
+
+
+def tilt(quat: np.ndarray) -> np.ndarray:
+    """Angle between the torso's z axis and the world's vertical, from (..., 4) wxyz quaternions."""
+    w, x, y, z = np.moveaxis(quat, -1, 0)
+    up_z = 1.0 - 2.0 * (x * x + y * y)
+    return np.arccos(np.clip(up_z, -1.0, 1.0))
+
+
+def heading(quat: np.ndarray) -> np.ndarray:
+    """Yaw of the torso's forward (x) axis projected on the floor, radians."""
+    w, x, y, z = np.moveaxis(quat, -1, 0)
+    return np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+def fallen(height: np.ndarray, quat: np.ndarray, stand_height: float) -> np.ndarray:
+    """Torso below 60% of its standing height, or tilted more than 50 degrees."""
+    return (height < FALL_HEIGHT_FRACTION * stand_height) | (tilt(quat) > FALL_TILT_RAD)
