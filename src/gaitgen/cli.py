@@ -171,6 +171,97 @@ def _add_bench(sub: argparse._SubParsersAction) -> None:
 
 
 
+def cmd_evolve(args: argparse.Namespace) -> None:
+    from gaitgen.evolve.run import RunConfig, evolve
+
+    config = RunConfig(
+        gait=args.gait, optimizer=args.optimizer, oscillator=args.oscillator, population=args.population,
+        generations=args.generations, seed=args.seed, workers=args.workers, backend=args.backend,
+        address=args.address, episode_s=args.episode, validate_s=args.validate,
+    )
+    out = Path(args.out or Path("runs") / f"{Path(args.gait).stem}-{args.optimizer}-s{args.seed}")
+    from gaitgen.report.progress import GenerationBar
+
+    with GenerationBar(config.generations) as bar:
+        summary = evolve(config, out, resume=args.resume, report=bar.update)
+
+    def human(s: dict[str, Any]) -> None:
+        print(f"best fitness {s['best_fitness']:.3f} m over {config.episode_s:g} s; validated "
+              f"{s['best_validated_fitness']:.3f} m over {config.validate_s:g} s "
+              f"({s['validation_speed_mps']:.3f} m/s, {'fell' if s['validation_fell'] else 'no fall'})")
+        print(f"{s['generations']} generations, {s['evaluations']} evaluations, {s['wall_s']:.1f} s")
+        print(f"wrote {s['out']}/ (best.json, history.csv, run.toml, plots/fitness.png)")
+        print(f"replay it: gaitgen replay {s['best']} --seconds 30 --video {s['out']}/walk.mp4")
+
+    _emit(summary, args.json, human)
+
+
+def _add_evolve(sub: argparse._SubParsersAction) -> None:
+    from gaitgen.evolve.run import BACKENDS, RunConfig
+    from gaitgen.evolve.optimizers import OPTIMIZERS
+    from gaitgen.gaits import OSCILLATORS
+
+    defaults = RunConfig()
+    parser = sub.add_parser("evolve", help="evolve a gait (GA or CMA-ES tuning a CPG, scored in MuJoCo)")
+    parser.add_argument("gait", help="a shipped gait (frontal, ...) or a gait .toml file")
+    parser.add_argument("--generations", type=_positive(int, "--generations"), default=defaults.generations)
+    parser.add_argument("--population", type=int, default=None, help="default: 2 x the number of genes")
+    parser.add_argument("--optimizer", choices=OPTIMIZERS, default=defaults.optimizer)
+    parser.add_argument("--oscillator", choices=OSCILLATORS, default=defaults.oscillator)
+    parser.add_argument("--seed", type=int, default=defaults.seed)
+    parser.add_argument("--workers", type=_positive(int, "--workers"), default=defaults.workers,
+                        help=f"threads (default: the number of cores, {defaults.workers})")
+    parser.add_argument("--backend", choices=BACKENDS, default=defaults.backend)
+    parser.add_argument("--address", help="Ray cluster address (with --backend ray)")
+    parser.add_argument("--episode", type=_positive(float, "--episode"), default=defaults.episode_s,
+                        metavar="SECONDS", help=f"episode length scored (default {defaults.episode_s:g})")
+    parser.add_argument("--validate", type=_positive(float, "--validate"), default=defaults.validate_s,
+                        metavar="SECONDS", help="episode length each generation's best is validated on")
+    parser.add_argument("--out", help="run directory (default runs/GAIT-OPTIMIZER-sSEED)")
+    parser.add_argument("--resume", action="store_true", help="continue the run in --out from its checkpoint")
+    parser.add_argument("--json", action="store_true", help="end with one JSON summary line on stdout")
+    parser.set_defaults(func=cmd_evolve)
+
+
+def cmd_replay(args: argparse.Namespace) -> None:
+    from gaitgen.sim.replay import VIDEO_FPS, load_result, replay, video_frames
+
+    result = load_result(Path(args.result))
+    video = None
+    if args.video:
+        from gaitgen.report.render import writable
+
+        video = writable(Path(args.video))
+    metrics, traj = replay(result, args.seconds, keep_qpos=video is not None)
+    summary = {"name": result.name, "gait": result.gait.name, "seconds": args.seconds, **metrics.row(0)}
+    if video is not None:
+        from gaitgen.report.render import frames, save_video
+
+        robot = __import__("gaitgen.robots", fromlist=["load"]).load()
+        count = save_video(frames(robot, video_frames(traj)), video, VIDEO_FPS)
+        summary["video"] = str(video)
+        summary["video_frames"] = count
+
+    def human(s: dict[str, Any]) -> None:
+        fall = f"fell at {s['fall_time_s']:.2f} s" if s["fell"] else "did not fall"
+        print(f"{s['gait']} over {s['seconds']:g} s: {s['speed_mps']:.3f} m/s, {s['distance_m']:.2f} m along the "
+              f"target, drift {s['drift_m']:.3f} m, heading change {s['heading_change_rad']:+.2f} rad, {fall}")
+        print(f"fitness {s['fitness']:.3f}, cost of transport {s['cost_of_transport']:.2f}")
+        if "video" in s:
+            print(f"wrote {s['video']} ({s['video_frames']} frames)")
+
+    _emit(summary, args.json, human)
+
+
+def _add_replay(sub: argparse._SubParsersAction) -> None:
+    parser = sub.add_parser("replay", help="run a result file's gait and report (optionally a video)")
+    parser.add_argument("result", metavar="RESULT.json")
+    parser.add_argument("--seconds", type=_positive(float, "--seconds"), default=30.0, help="episode (default 30)")
+    parser.add_argument("--video", metavar="PATH.mp4", help="write a video following the robot")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.set_defaults(func=cmd_replay)
+
+
 def cmd_experiment(args: argparse.Namespace) -> None:
     from gaitgen.experiments import registry
 
@@ -207,7 +298,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 _COMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [
-    _add_model, _add_stand, _add_view, _add_snapshot, _add_bench, _add_experiment,
+    _add_model, _add_stand, _add_view, _add_snapshot, _add_evolve, _add_replay, _add_bench, _add_experiment,
 ]
 
 

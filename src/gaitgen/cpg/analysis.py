@@ -1,8 +1,9 @@
 """Measuring rhythmic signals (CPG outputs or simulated joint angles): amplitude, period, phase lag.
 
-Phases come from upward crossings of the signal's mean, i.e. phase 0 of the sin convention.
-That needs no velocity and no assumption that the wave is a pure sinusoid, so it works the
-same on a joint angle recorded from the simulator.
+Phases come from upward crossings of the signal's midrange ((max + min) / 2), i.e. phase 0 of the
+sin convention. That needs no velocity and no assumption that the wave is a pure sinusoid, so it
+works the same on a joint angle recorded from the simulator; the midrange, unlike the mean, does
+not depend on where a window cuts the cycle.
 """
 
 from __future__ import annotations
@@ -16,8 +17,9 @@ def wrap(angle: np.ndarray | float) -> np.ndarray:
 
 
 def upward_crossings(signal: np.ndarray, dt: float) -> np.ndarray:
-    """Times (s after the first sample) where the signal rises through its mean, linearly interpolated."""
-    centred = np.asarray(signal, dtype=float) - np.mean(signal)
+    """Times (s after the first sample) where the signal rises through its midrange, linearly interpolated."""
+    signal = np.asarray(signal, dtype=float)
+    centred = signal - (signal.max() + signal.min()) / 2.0
     k = np.flatnonzero((centred[:-1] < 0) & (centred[1:] >= 0))
     return (k + centred[k] / (centred[k] - centred[k + 1])) * dt
 

@@ -11,9 +11,12 @@ The cycle is the circle x^2 + v^2 = E exactly (on it the damping term vanishes a
 is a harmonic oscillator), so the amplitude is sqrt(E) and the period 2 pi tau. Phase: x =
 sqrt(E) sin(phase), v = sqrt(E) cos(phase), i.e. phase = atan2(x, v).
 
-Integration is classic RK4 at the control period. The damping pulls towards the cycle at a rate
-of about alpha / tau per second, so RK4 stays stable while alpha * dt / tau is below about 2
-(alpha 1, tau >= 0.05 s, dt 0.01 s: 0.2).
+Integration is classic RK4 at the control period. The damping term is cubic: its stiffness is
+about (alpha / tau) (3 r^2 / E - 1) for a state at radius r, 2 alpha / tau on the cycle (alpha 1,
+tau 0.05 s, dt 0.01 s: 0.4 per step) but enough to blow RK4 up for a state far outside it (a push,
+feedback, a big coupling transient). So a candidate whose stiffness times dt exceeds
+STABLE_STEP is advanced in m equal RK4 substeps instead; m depends on that candidate's own state
+only, so the numbers never depend on the rest of the population. Normally m = 1.
 """
 
 from __future__ import annotations
@@ -40,6 +43,7 @@ class LimitCycle:
     """
 
     MIN_ENERGY = 1e-4
+    STABLE_STEP = 1.0  # RK4 is stable to 2.79 on the negative real axis; 1 keeps it accurate too
 
     def __init__(
         self,
@@ -116,36 +120,60 @@ class LimitCycle:
     def step(self, dt: float, feedback: np.ndarray | None = None) -> None:
         check_dt(dt)
         drive = None if feedback is None else np.asarray(feedback, dtype=float) * self._inv_tau
-        z, half = self._z, 0.5 * dt
-        k1 = self._derivative(z, drive)
-        k2 = self._derivative(z + half * k1, drive)
-        k3 = self._derivative(z + half * k2, drive)
-        k4 = self._derivative(z + dt * k3, drive)
-        self._z = z + (dt / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+        substeps = self._substeps(dt)
+        if substeps is None:
+            self._z = self._rk4(self._z, dt, drive)
+        else:
+            h = dt / substeps[:, None]
+            for done in range(int(substeps.max())):
+                self._z = np.where((substeps > done)[:, None], self._rk4(self._z, h, drive), self._z)
         energy_moving = self._energy.moving
         self._energy.step(dt)
         self._offset.step(dt)
         if energy_moving:
             self._update_coefficients()
 
+    def _substeps(self, dt: float) -> np.ndarray | None:
+        """RK4 substeps each candidate needs for dt, or None when one step suits them all."""
+        n = self._shape[1]
+        square = self._z * self._z
+        stiffness = 3.0 * ((square[:, :n] + square[:, n:]) * self._pull_per_energy).max(axis=1) - self._pull
+        if stiffness.max() * dt <= self.STABLE_STEP:
+            return None
+        return np.maximum(1.0, np.ceil(stiffness * dt / self.STABLE_STEP))
+
+    def _rk4(self, z: np.ndarray, h: float | np.ndarray, drive: np.ndarray | None) -> np.ndarray:
+        half = 0.5 * h
+        k1 = self._derivative(z, drive)
+        k2 = self._derivative(z + half * k1, drive)
+        k3 = self._derivative(z + half * k2, drive)
+        k4 = self._derivative(z + h * k3, drive)
+        return z + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+
     def _derivative(self, z: np.ndarray, drive: np.ndarray | None) -> np.ndarray:
         n = self._shape[1]
-        x, v = z[:, :n], z[:, n:]
-        dv = np.matmul(self._linear, z[..., None])[..., 0]
-        dv -= ((x * x + v * v) * self._pull_per_energy - self._pull) * v
+        rate = np.matmul(self._linear, z[..., None])[..., 0]
+        square = z * z
+        rate[:, n:] -= (square[:, :n] + square[:, n:]) * self._pull_per_energy * z[:, n:]
         if drive is not None:
-            dv += drive
-        return np.concatenate([v * self._inv_tau, dv], axis=1)
+            rate[:, n:] += drive
+        return rate
 
     def _update_coefficients(self) -> None:
-        """Fold everything linear in (x, v) into one (population, n, 2n) matrix, divided by tau."""
+        """Fold everything linear in (x, v) into one (population, 2n, 2n) matrix, divided by tau:
+        the x rows are v / tau, the v rows -x + coupling + the +alpha v half of the damping."""
+        population, n = self._shape
         energy = np.maximum(self._energy.value, self.MIN_ENERGY)
         ratio = np.sqrt(energy[:, :, None] / energy[:, None, :])
-        spring = self._a * ratio - np.eye(self._shape[1])
+        eye = np.eye(n)
         self._inv_tau = 1.0 / self._tau[:, None]
-        self._linear = np.concatenate([spring, self._b * ratio], axis=2) * self._inv_tau[:, :, None]
-        self._pull = self._alpha[:, None] * self._inv_tau
-        self._pull_per_energy = self._pull / energy
+        self._linear = np.zeros((population, 2 * n, 2 * n))
+        self._linear[:, :n, n:] = eye
+        self._linear[:, n:, :n] = self._a * ratio - eye
+        self._linear[:, n:, n:] = self._b * ratio + self._alpha[:, None, None] * eye
+        self._linear *= self._inv_tau[:, :, None]
+        self._pull = self._alpha / self._tau
+        self._pull_per_energy = self._pull[:, None] / energy
 
     def _checked_tau(self, tau: ArrayLike) -> np.ndarray:
         return check_positive("tau", as_array("tau", tau, (self._shape[0],)))

@@ -1,15 +1,15 @@
 """Oscillator networks: joints, bidirectional connections, per-candidate weight matrices, mirror symmetry.
 
-Weight convention: a[i, j] and b[i, j] couple oscillator j into oscillator i. A
-`Connection(joint_i, joint_j, a, b)` sets a_ij = a, b_ij = b and, unless given explicitly, the
-reverse a_ji = -a, b_ji = b. With that default, averaging the equations gives for the phase
-difference psi = phase_j - phase_i
+Weight convention: a[i, j] and b[i, j] couple oscillator j into oscillator i. Averaging the
+equations gives for the phase difference psi = phase_j - phase_i of a coupled pair
 
-    d psi / d(t / tau) = a cos(psi) - b sin(psi),   stable at psi = atan2(a, b),
+    d psi / d(t / tau) = A cos(psi) - B sin(psi),   A = (a_ij - a_ji) / 2,  B = (b_ij + b_ji) / 2,
 
-so b > 0 locks in phase, b < 0 in anti-phase, a alone a quarter period (j ahead of i for
-a > 0), and mixtures in between (first order in the weights; the `coupling` experiment
-measures it).
+stable at psi = atan2(A, B). A `Connection(joint_i, joint_j, a, b)` sets a_ij = a, b_ij = b and,
+unless given explicitly, the reverse a_ji = -a, b_ji = b, so that psi = atan2(a, b): b > 0 locks
+in phase, b < 0 in anti-phase, a alone a quarter period (j ahead of i for a > 0), mixtures in
+between. For one pair with the default rule the measured lock matches atan2(a, b) within 1e-4
+rad over |a|, |b| <= 1 (the `coupling` experiment); in larger networks it is a first-order guide.
 """
 
 from __future__ import annotations

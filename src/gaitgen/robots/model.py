@@ -49,6 +49,10 @@ class RobotModel:
     def max_torque(self) -> np.ndarray:
         return np.array([j.max_torque for j in self.biped.actuated])
 
+    @property
+    def servo_kp(self) -> np.ndarray:
+        return self.model.actuator_gainprm[:, 0].copy()
+
     @cached_property
     def stand_qpos(self) -> np.ndarray:
         return self.model.key(STAND_KEY).qpos.copy()

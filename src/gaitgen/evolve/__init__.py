@@ -1,0 +1,1 @@
+"""Optimisers (ask/tell) and the evolution run: generations, checkpoints, validation, best.json."""

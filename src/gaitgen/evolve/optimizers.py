@@ -1,0 +1,159 @@
+"""Optimisers behind one ask/tell interface (as in pycma and evosax), on genes in [0, 1].
+
+    opt = make_optimizer("ga", n_genes=11, population=22, seed=1)
+    genes = opt.ask()            # (population, n_genes)
+    opt.tell(fitness)            # (population,), higher is better
+    blob = opt.state()           # picklable; make_optimizer(...).restore(blob) continues exactly
+
+Each optimiser keeps its own random state and swaps it in only while it works, so a resumed
+run draws exactly the numbers an uninterrupted one would.
+"""
+
+from __future__ import annotations
+
+import pickle
+import random
+from typing import Protocol
+
+import numpy as np
+
+from gaitgen.errors import UsageError
+
+OPTIMIZERS = ("ga", "cma")
+
+
+class Optimizer(Protocol):
+    def ask(self) -> np.ndarray: ...
+
+    def tell(self, fitness: np.ndarray) -> None: ...
+
+    def state(self) -> bytes: ...
+
+    def restore(self, blob: bytes) -> None: ...
+
+
+class GeneticAlgorithm:
+    """The thesis' simple GA (GAlib): tournament selection, one-point crossover (p = 0.9),
+    Gaussian mutation per gene, elitism (the best survives). Operators are DEAP's.
+    """
+
+    def __init__(self, n_genes: int, population: int, seed: int, *, crossover_p: float = 0.9,
+                 mutation_p: float | None = None, mutation_sigma: float = 0.1, tournament: int = 2,
+                 elite: int = 1) -> None:
+        self.n_genes, self.population = n_genes, population
+        self.crossover_p = crossover_p
+        self.mutation_p = 1.0 / n_genes if mutation_p is None else mutation_p
+        self.mutation_sigma, self.tournament, self.elite = mutation_sigma, tournament, elite
+        self._random = random.Random(seed).getstate()
+        self._genes = np.random.default_rng(seed).random((population, n_genes))
+        self._fitness: np.ndarray | None = None
+
+    def ask(self) -> np.ndarray:
+        return self._genes.copy()
+
+    def tell(self, fitness: np.ndarray) -> None:
+        from deap import tools
+
+        fitness = np.asarray(fitness, dtype=float)
+        order = np.argsort(-fitness, kind="stable")
+        outer = random.getstate()
+        random.setstate(self._random)
+        try:
+            parents = tools.selTournament(_individuals(self._genes, fitness), self.population - self.elite,
+                                          tournsize=self.tournament)
+            children = [list(p) for p in parents]
+            for i in range(1, len(children), 2):
+                if random.random() < self.crossover_p:
+                    children[i - 1], children[i] = tools.cxOnePoint(children[i - 1], children[i])
+            for child in children:
+                tools.mutGaussian(child, mu=0.0, sigma=self.mutation_sigma, indpb=self.mutation_p)
+            self._random = random.getstate()
+        finally:
+            random.setstate(outer)
+        elite = self._genes[order[: self.elite]]
+        self._genes = np.clip(np.vstack([elite, np.array(children, dtype=float)]), 0.0, 1.0)
+
+    def state(self) -> bytes:
+        return pickle.dumps({"random": self._random, "genes": self._genes})
+
+    def restore(self, blob: bytes) -> None:
+        saved = pickle.loads(blob)
+        self._random, self._genes = saved["random"], saved["genes"]
+
+
+class _Individual(list):
+    """A list of genes with the `.fitness.values` DEAP's selection operators read."""
+
+    class _Fitness:
+        def __init__(self, value: float) -> None:
+            self.values = (value,)
+
+        def __gt__(self, other: _Individual._Fitness) -> bool:
+            return self.values > other.values
+
+        def __lt__(self, other: _Individual._Fitness) -> bool:
+            return self.values < other.values
+
+    def __init__(self, genes, value: float) -> None:
+        super().__init__(genes)
+        self.fitness = _Individual._Fitness(value)
+
+
+def _individuals(genes: np.ndarray, fitness: np.ndarray) -> list[_Individual]:
+    return [_Individual(g.tolist(), float(f)) for g, f in zip(genes, fitness)]
+
+
+class CMAES:
+    """CMA-ES from the `cma` package, bounded to [0, 1], maximising fitness."""
+
+    def __init__(self, n_genes: int, population: int, seed: int, *, sigma0: float = 0.25) -> None:
+        import cma
+
+        x0 = np.random.default_rng(seed).random(n_genes)
+        options = {"popsize": population, "seed": seed + 1, "bounds": [0.0, 1.0], "verbose": -9,
+                   "CMA_stds": None}
+        outer = np.random.get_state()
+        try:
+            self._es = cma.CMAEvolutionStrategy(x0, sigma0, options)
+            self._random = np.random.get_state()
+        finally:
+            np.random.set_state(outer)
+        self._asked: list[np.ndarray] | None = None
+
+    def ask(self) -> np.ndarray:
+        if self._asked is None:
+            outer = np.random.get_state()
+            np.random.set_state(self._random)
+            try:
+                self._asked = self._es.ask()
+                self._random = np.random.get_state()
+            finally:
+                np.random.set_state(outer)
+        return np.clip(np.array(self._asked), 0.0, 1.0)
+
+    def tell(self, fitness: np.ndarray) -> None:
+        if self._asked is None:
+            raise RuntimeError("tell() before ask()")
+        outer = np.random.get_state()
+        np.random.set_state(self._random)
+        try:
+            self._es.tell(self._asked, (-np.asarray(fitness, dtype=float)).tolist())
+            self._random = np.random.get_state()
+        finally:
+            np.random.set_state(outer)
+        self._asked = None
+
+    def state(self) -> bytes:
+        return pickle.dumps({"es": self._es, "random": self._random, "asked": self._asked})
+
+    def restore(self, blob: bytes) -> None:
+        saved = pickle.loads(blob)
+        self._es, self._random, self._asked = saved["es"], saved["random"], saved["asked"]
+
+
+def make_optimizer(kind: str, n_genes: int, population: int, seed: int) -> Optimizer:
+    if kind == "ga":
+        return GeneticAlgorithm(n_genes, population, seed)
+    if kind == "cma":
+        return CMAES(n_genes, population, seed)
+    raise UsageError(f"unknown optimizer {kind!r} (known: {', '.join(OPTIMIZERS)})")

@@ -1,0 +1,244 @@
+"""An evolution run: ask/tell generations, validation of the best on a long episode,
+an atomic checkpoint every generation, exact resume, and the run directory's files.
+
+    run/                       (--out)
+      run.toml                 the resolved configuration
+      history.csv              one row a generation
+      checkpoint               optimiser + random state + history (atomic, every generation)
+      best.json                the best validated gait, self-contained and replayable
+      plots/fitness.png        best and mean fitness per generation
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from gaitgen import __version__
+from gaitgen.errors import UsageError
+from gaitgen.evolve.files import RESULT_FORMAT, read_checkpoint, write_checkpoint, write_csv, write_json, write_toml
+from gaitgen.evolve.optimizers import OPTIMIZERS, make_optimizer
+from gaitgen.gaits import OSCILLATORS, Gait, load_gait
+from gaitgen.robots import load
+from gaitgen.sim.episode import EpisodeConfig
+
+BACKENDS = ("local", "ray")
+# What a resumed run must share with the run it continues (generations may grow).
+_RESUME_KEYS = ("gait", "optimizer", "oscillator", "population", "seed", "episode_s", "validate_s", "settle_s")
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    gait: str = "frontal"
+    optimizer: str = "cma"
+    oscillator: str = "limit-cycle"
+    population: int | None = None  # None: 2 x the number of genes (the thesis' rule)
+    generations: int = 100
+    seed: int = 0
+    workers: int = max(1, os.cpu_count() or 1)
+    backend: str = "local"
+    address: str | None = None
+    episode_s: float = 10.0
+    settle_s: float = 0.5
+    validate_s: float = 30.0
+
+    def check(self) -> None:
+        if self.optimizer not in OPTIMIZERS:
+            raise UsageError(f"unknown optimizer {self.optimizer!r} (known: {', '.join(OPTIMIZERS)})")
+        if self.oscillator not in OSCILLATORS:
+            raise UsageError(f"unknown oscillator {self.oscillator!r} (known: {', '.join(OSCILLATORS)})")
+        if self.backend not in BACKENDS:
+            raise UsageError(f"unknown backend {self.backend!r} (known: {', '.join(BACKENDS)})")
+        if self.population is not None and self.population < 2:
+            raise UsageError(f"--population must be >= 2, got {self.population}")
+        if self.generations < 1:
+            raise UsageError(f"--generations must be >= 1, got {self.generations}")
+        if self.workers < 1:
+            raise UsageError(f"--workers must be >= 1, got {self.workers}")
+        if not self.episode_s > 0 or not self.validate_s > 0:
+            raise UsageError("--episode must be > 0 seconds")
+
+
+@dataclass
+class Progress:
+    """What a progress display is told after each generation."""
+
+    generation: int
+    generations: int
+    best: float
+    mean: float
+    best_ever: float
+    evaluations_per_s: float
+    elapsed_s: float
+
+
+def make_evaluator(config: RunConfig, gait: Gait, episode: EpisodeConfig):
+    robot = load()
+    if config.backend == "ray":
+        from gaitgen.sim.distributed import RayEvaluator
+
+        return RayEvaluator(robot, gait, config.oscillator, episode, config.workers, config.address)
+    from gaitgen.sim.evaluate import Evaluator
+
+    return Evaluator(robot, gait, config.oscillator, episode, config.workers)
+
+
+def evolve(config: RunConfig, out: Path, resume: bool = False,
+           report: Callable[[Progress], None] | None = None) -> dict[str, Any]:
+    """Run (or continue) the evolution; returns the summary printed by `gaitgen evolve --json`."""
+    config.check()
+    robot = load()
+    gait = load_gait(config.gait, robot.joint_names)
+    codec = gait.codec(config.oscillator)
+    population = config.population or 2 * len(codec.genes)
+    resolved = dataclasses.replace(config, population=population)
+    state = _start(resolved, gait, out, resume)
+    episode = EpisodeConfig(episode_s=config.episode_s, settle_s=config.settle_s)
+    validation = dataclasses.replace(episode, episode_s=config.validate_s)
+    optimizer = make_optimizer(config.optimizer, len(codec.genes), population, config.seed)
+    if state["optimizer"] is not None:
+        optimizer.restore(state["optimizer"])
+    history: list[dict[str, Any]] = state["history"]
+    archive: list[dict[str, Any]] = state["archive"]
+    evaluations = int(state["evaluations"])
+    clock = time.perf_counter() - float(state["wall_s"])
+    evaluator = make_evaluator(resolved, gait, episode)
+    try:
+        for generation in range(int(state["generation"]), config.generations):
+            started = time.perf_counter()
+            genes = optimizer.ask()
+            metrics = evaluator(genes)
+            optimizer.tell(metrics.fitness)
+            best = int(np.argmax(metrics.fitness))
+            checked = evaluator(genes[best : best + 1], validation)
+            evaluations += len(genes) + 1
+            archive.append({
+                "generation": generation,
+                "genes": genes[best].tolist(),
+                "metrics": metrics.row(best),
+                "validation": checked.row(0),
+            })
+            failures = [f for f in metrics.failure if f]
+            history.append({
+                "generation": generation,
+                "evaluations": evaluations,
+                "best": float(metrics.fitness[best]),
+                "mean": float(metrics.fitness.mean()),
+                "std": float(metrics.fitness.std()),
+                "best_validated": max(a["validation"]["fitness"] for a in archive),
+                "failed": len(failures),
+                "failure": failures[0] if failures else "",
+                "wall_s": round(time.perf_counter() - clock, 3),
+            })
+            write_checkpoint(out / "checkpoint", {
+                "config": _resume_view(resolved), "generation": generation + 1,
+                "optimizer": optimizer.state(), "history": history, "archive": archive,
+                "evaluations": evaluations, "wall_s": time.perf_counter() - clock,
+            })
+            write_csv(out / "history.csv", history)
+            if report:
+                report(Progress(generation + 1, config.generations, history[-1]["best"], history[-1]["mean"],
+                                max(h["best"] for h in history), (len(genes) + 1) / (time.perf_counter() - started),
+                                time.perf_counter() - clock))
+    finally:
+        evaluator.close()
+    champion = max(archive, key=lambda a: (a["validation"]["fitness"], -a["generation"]))
+    result = _result(resolved, gait, codec, champion, episode, validation)
+    write_json(out / "best.json", result)
+    _plot(history, out / "plots" / "fitness.png", config)
+    return {
+        "best_fitness": champion["metrics"]["fitness"],
+        "best_validated_fitness": champion["validation"]["fitness"],
+        "validation_speed_mps": champion["validation"]["speed_mps"],
+        "validation_fell": champion["validation"]["fell"],
+        "generations": config.generations,
+        "evaluations": evaluations,
+        "wall_s": time.perf_counter() - clock,
+        "out": str(out),
+        "best": str(out / "best.json"),
+    }
+
+
+def _resume_view(config: RunConfig) -> dict[str, Any]:
+    return {k: getattr(config, k) for k in _RESUME_KEYS}
+
+
+def _start(config: RunConfig, gait: Gait, out: Path, resume: bool) -> dict[str, Any]:
+    """Fresh state, or the checkpoint's after checking it belongs to this configuration."""
+    fresh = {"optimizer": None, "history": [], "archive": [], "generation": 0, "evaluations": 0, "wall_s": 0.0}
+    if resume:
+        state = read_checkpoint(out / "checkpoint")
+        saved = state["config"]
+        for key in _RESUME_KEYS:
+            if saved.get(key) != getattr(config, key):
+                raise UsageError(
+                    f"--resume: {key} differs from the checkpoint's ({getattr(config, key)!r} vs {saved.get(key)!r})")
+        return state
+    if (out / "checkpoint").exists():
+        raise UsageError(f"{out} already holds a run: pass --resume to continue it, or choose another --out")
+    try:
+        (out / "plots").mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise UsageError(f"cannot create output directory {out}: {error.strerror}") from None
+    if not os.access(out, os.W_OK):
+        raise UsageError(f"output directory {out} is not writable")
+    table = {k: v for k, v in dataclasses.asdict(config).items()}
+    table["gaitgen_version"] = __version__
+    table["gait_name"] = gait.name
+    write_toml(out / "run.toml", table)
+    return fresh
+
+
+def _result(config: RunConfig, gait: Gait, codec, champion: dict[str, Any], episode: EpisodeConfig,
+            validation: EpisodeConfig) -> dict[str, Any]:
+    genes = np.asarray(champion["genes"])
+    params = {name: float(column[0]) for name, column in codec.decode(genes[None]).items()}
+    offsets = {joint: float(v[0]) for joint, v in gait.offsets({k: np.array([v]) for k, v in params.items()}).items()}
+    return {
+        "format": RESULT_FORMAT,
+        "gaitgen_version": __version__,
+        "robot": load().biped.name,
+        "gait": {"name": gait.name, "toml": gait.source},
+        "oscillator": config.oscillator,
+        "optimizer": config.optimizer,
+        "seed": config.seed,
+        "population": config.population,
+        "generation": champion["generation"],
+        "parameters": params,
+        "offsets": offsets,
+        "genes": champion["genes"],
+        "fitness": champion["metrics"]["fitness"],
+        "episode_s": episode.episode_s,
+        "settle_s": episode.settle_s,
+        "metrics": champion["metrics"],
+        "validation": {"episode_s": validation.episode_s, **champion["validation"]},
+    }
+
+
+def _plot(history: list[dict[str, Any]], path: Path, config: RunConfig) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    generations = [h["generation"] for h in history]
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.plot(generations, [h["best"] for h in history], label=f"best ({config.episode_s:g} s episode)")
+    ax.plot(generations, [h["mean"] for h in history], label="mean")
+    ax.plot(generations, [h["best_validated"] for h in history], label=f"best validated ({config.validate_s:g} s)")
+    ax.set_xlabel("generation")
+    ax.set_ylabel("fitness (m)")
+    ax.set_title(f"{config.gait}: {config.optimizer}, {config.oscillator}, seed {config.seed}")
+    ax.legend()
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    tmp = path.with_name(f".{path.stem}.tmp.png")
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    os.replace(tmp, path)

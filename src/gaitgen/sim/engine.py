@@ -1,0 +1,218 @@
+"""The evaluation engine: a whole population's CPGs in numpy, the physics in `mujoco.rollout`.
+
+The CPG has no feedback by default, so every candidate's commands for the whole episode are
+computed before the physics runs (vectorised over the population). The physics then runs on
+C threads in chunks of about a second; candidates that fell (or whose physics failed) are
+dropped at each chunk's end, so no step is spent on a robot lying on the floor.
+
+`run_per_step` is the closed-loop path for gaits with feedback: one tick at a time in Python.
+On an open-loop gait it gives exactly the numbers of the batched path (a test shows it).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import mujoco
+import numpy as np
+from mujoco import rollout
+
+from gaitgen.cpg import trajectory
+from gaitgen.robots import RobotModel
+from gaitgen.sim.episode import CommandShaper, EpisodeConfig
+from gaitgen.sim.posture import fallen
+
+FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS
+MAX_JOINT_SPEED = 200.0  # rad/s: beyond this the physics has blown up, whatever the integrator says
+
+
+@dataclass
+class Trajectories:
+    """What the scoring needs from a batch of episodes, one row per candidate.
+
+    torso: (population, steps, 7) torso position and quaternion after each physics step (NaN
+    after a fall); power: actuator mechanical power |tau . qdot| per step; fall_step: first
+    step at which the robot counted as fallen (-1: never); failure: why the physics failed.
+    """
+
+    torso: np.ndarray
+    power: np.ndarray
+    fall_step: np.ndarray
+    failure: list[str | None]
+    timestep: float
+    settle_steps: int
+    steps_simulated: int = 0
+    qpos: np.ndarray | None = None  # (population, steps, nq) when asked for (replays, videos)
+    start: np.ndarray = field(default_factory=lambda: np.zeros(7))
+
+
+def initial_states(robot: RobotModel, count: int) -> np.ndarray:
+    """The stand keyframe as full physics states, (count, nstate)."""
+    data = robot.new_data()
+    state = np.empty(mujoco.mj_stateSize(robot.model, FULL))
+    mujoco.mj_getState(robot.model, data, state, FULL)
+    return np.tile(state, (count, 1))
+
+
+def open_loop_commands(robot: RobotModel, joint_ids: np.ndarray, oscillator, config: EpisodeConfig) -> np.ndarray:
+    """Servo commands of every candidate for every tick, (population, ticks, nu)."""
+    ticks = config.ticks(robot)
+    cpg = trajectory(oscillator, ticks, robot.biped.physics.control_period)
+    shaper = CommandShaper(robot, joint_ids, cpg.shape[0], config.settle_s)
+    commands = np.empty((cpg.shape[0], ticks, robot.model.nu))
+    for tick in range(ticks):
+        commands[:, tick] = shaper(tick, cpg[:, tick])
+    return commands
+
+
+class Engine:
+    """Runs batches of episodes on a pool of `workers` threads (one MjData each)."""
+
+    def __init__(self, robot: RobotModel, workers: int = 1) -> None:
+        if workers < 1:
+            raise ValueError(f"workers must be >= 1, got {workers}")
+        self.robot = robot
+        self.workers = workers
+        self._datas = [mujoco.MjData(robot.model) for _ in range(workers)]
+        self._pool = rollout.Rollout(nthread=workers)
+
+    def close(self) -> None:
+        self._pool.close()
+
+    def __enter__(self) -> Engine:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def simulate(self, commands: np.ndarray, config: EpisodeConfig, keep_qpos: bool = False) -> Trajectories:
+        robot, model = self.robot, self.robot.model
+        sub = robot.control_substeps
+        population, ticks, _ = commands.shape
+        steps = ticks * sub
+        chunk = config.chunk_steps(robot)
+        result = _empty(robot, population, steps, config, keep_qpos)
+        state = initial_states(robot, population)
+        alive = np.arange(population)
+        for c0 in range(0, steps, chunk):
+            if alive.size == 0:
+                break
+            c1 = min(steps, c0 + chunk)
+            control = np.repeat(commands[alive, c0 // sub : c1 // sub], sub, axis=1)
+            states, _ = self._pool.rollout(model, self._datas, state[alive], control, nstep=c1 - c0)
+            result.steps_simulated += alive.size * (c1 - c0)
+            ended = _record(robot, result, alive, c0, states, control)
+            state[alive] = states[:, -1]
+            alive = alive[~ended]
+        return result
+
+
+def run_per_step(
+    robot: RobotModel,
+    joint_ids: np.ndarray,
+    oscillator,
+    config: EpisodeConfig,
+    feedback: Callable[[list[mujoco.MjData]], np.ndarray] | None = None,
+    keep_qpos: bool = False,
+) -> Trajectories:
+    """Closed-loop path: each tick reads the simulation, may feed it back into the CPG, steps it.
+
+    `feedback(datas)` returns the CPG input s, (population, oscillators), or None for open loop.
+    """
+    model = robot.model
+    population = oscillator.shape[0]
+    sub = robot.control_substeps
+    ticks = config.ticks(robot)
+    steps = ticks * sub
+    chunk = config.chunk_steps(robot)
+    dt = robot.biped.physics.control_period
+    result = _empty(robot, population, steps, config, keep_qpos)
+    datas = [mujoco.MjData(model) for _ in range(population)]
+    for data, state in zip(datas, initial_states(robot, population)):
+        mujoco.mj_setState(model, data, state, FULL)
+    shaper = CommandShaper(robot, joint_ids, population, config.settle_s)
+    alive = np.ones(population, dtype=bool)
+    nstate = mujoco.mj_stateSize(model, FULL)
+    for tick in range(ticks):
+        command = shaper(tick, oscillator.targets())
+        c0 = tick * sub
+        if c0 % chunk == 0:
+            for data in datas:
+                data.qacc_warmstart[:] = 0.0  # as each rollout chunk starts
+        live = np.flatnonzero(alive)
+        states = np.zeros((live.size, sub, nstate))
+        for k, p in enumerate(live):
+            datas[p].ctrl[:] = command[p]
+            for s in range(sub):
+                mujoco.mj_step(model, datas[p])
+                mujoco.mj_getState(model, datas[p], states[k, s], FULL)
+        control = np.repeat(command[live, None], sub, axis=1)
+        alive[live] = ~_record(robot, result, live, c0, states, control)
+        result.steps_simulated += live.size * sub
+        oscillator.step(dt, None if feedback is None else feedback(datas))
+        if not alive.any():
+            break
+    return result
+
+
+def _empty(robot: RobotModel, population: int, steps: int, config: EpisodeConfig, keep_qpos: bool) -> Trajectories:
+    return Trajectories(
+        torso=np.full((population, steps, 7), np.nan),
+        power=np.zeros((population, steps)),
+        fall_step=np.full(population, -1),
+        failure=[None] * population,
+        timestep=robot.model.opt.timestep,
+        settle_steps=config.settle_ticks(robot) * robot.control_substeps,
+        qpos=np.full((population, steps, robot.model.nq), np.nan) if keep_qpos else None,
+        start=robot.stand_qpos[:7].copy(),
+    )
+
+
+def _record(robot: RobotModel, result: Trajectories, rows: np.ndarray, c0: int, states: np.ndarray,
+            control: np.ndarray) -> np.ndarray:
+    """Store a chunk of states (rows, n, nstate) starting at step c0; return which rows ended.
+
+    A row ends when its robot fell or its physics failed (non-finite state, a MuJoCo reset
+    that sends the clock back, or joint speeds no motor can reach).
+    """
+    model = robot.model
+    nq, nv = model.nq, model.nv
+    n = states.shape[1]
+    qpos = states[:, :, 1 : 1 + nq]
+    qvel = states[:, :, 1 + nq : 1 + nq + nv]
+    clock = states[:, :, 0]
+    expected = (c0 + 1 + np.arange(n)) * model.opt.timestep
+    finite = np.isfinite(states).all(axis=2)
+    sane = finite & (np.abs(clock - expected) < 0.5 * model.opt.timestep)
+    sane &= np.abs(np.nan_to_num(qvel[:, :, 6:], nan=np.inf)).max(axis=2) < MAX_JOINT_SPEED
+    down = fallen(qpos[:, :, 2], qpos[:, :, 3:7], robot.stand_height)
+    broken = ~sane
+    stop = down | broken
+    ended = stop.any(axis=1)
+    first = np.where(ended, stop.argmax(axis=1), n)
+    keep = np.arange(n)[None, :] <= first[:, None]
+    joint_q = qpos[:, :, robot.qpos_index]
+    joint_v = qvel[:, :, robot.qvel_index]
+    torque = np.clip(robot.servo_kp * (control - joint_q), -robot.max_torque, robot.max_torque)
+    power = np.abs(torque * joint_v).sum(axis=2)
+    result.torso[rows, c0 : c0 + n] = np.where(keep[:, :, None], qpos[:, :, :7], np.nan)
+    result.power[rows, c0 : c0 + n] = np.where(keep & sane, np.nan_to_num(power), 0.0)
+    if result.qpos is not None:
+        result.qpos[rows, c0 : c0 + n] = np.where(keep[:, :, None], qpos, np.nan)
+    for k in np.flatnonzero(ended):
+        step = c0 + int(first[k])
+        if broken[k, first[k]]:
+            result.failure[rows[k]] = _failure_reason(states[k, first[k]], expected[first[k]], step, model)
+            result.torso[rows[k], step] = np.nan
+        result.fall_step[rows[k]] = step
+    return ended
+
+
+def _failure_reason(state: np.ndarray, expected_time: float, step: int, model: mujoco.MjModel) -> str:
+    t = (step + 1) * model.opt.timestep
+    if not np.isfinite(state).all():
+        return f"physics diverged (non-finite state) at t={t:.3f} s"
+    if abs(state[0] - expected_time) >= 0.5 * model.opt.timestep:
+        return f"physics diverged (MuJoCo reset the simulation) at t={t:.3f} s"
+    return f"physics diverged (joint speed over {MAX_JOINT_SPEED:g} rad/s) at t={t:.3f} s"
