@@ -126,6 +126,23 @@ def test_population_equals_one_candidate_at_a_time() -> None:
         assert np.allclose(together[p : p + 1], alone, rtol=1e-12, atol=1e-12)
 
 
+def test_a_state_far_off_the_cycle_stays_finite_and_leaves_its_neighbours_alone() -> None:
+    """Far outside the cycle the cubic damping is stiff: that candidate takes RK4 substeps."""
+    params = dict(tau=[0.05, 0.2], energy=[[0.25, 0.25], [0.1, 0.3]], alpha=2.0)
+    x0, v0 = np.array([[3.5, 0.0], [0.1, 0.2]]), np.array([[3.5, -4.0], [0.0, 0.3]])
+
+    def run(rows: slice) -> np.ndarray:
+        osc = LimitCycle(**{k: np.asarray(v)[rows] if k in ("tau", "energy") else v for k, v in params.items()})
+        osc.set_state(x0[rows], v0[rows])
+        return trajectory(osc, 1000, DT)
+
+    together = run(slice(None))
+    assert np.isfinite(together).all()
+    assert amplitude(together[0, -200:, 0]) == pytest.approx(0.5, rel=0.01)
+    for p in range(2):
+        assert np.allclose(together[p : p + 1], run(slice(p, p + 1)), rtol=1e-12, atol=1e-12)
+
+
 @pytest.mark.parametrize("model", ["sine", "fourier"])
 def test_baseline_population_equals_one_candidate_at_a_time(model: str) -> None:
     rng = np.random.default_rng(2)
@@ -222,7 +239,8 @@ def test_energy_drop_to_a_tiny_value_stays_finite_and_converges() -> None:
 # --- accuracy --------------------------------------------------------------------------------
 
 
-def test_rk4_at_the_control_period_matches_a_fine_step_reference() -> None:
+def test_rk4_at_the_control_period_matches_a_fine_step_reference(monkeypatch) -> None:
+    monkeypatch.setattr(LimitCycle, "STABLE_STEP", np.inf)  # plain RK4 at dt, never substeps
     taus = np.array([0.05, 0.1, 0.2, 0.5])
     population = len(taus)
 
@@ -234,11 +252,11 @@ def test_rk4_at_the_control_period_matches_a_fine_step_reference() -> None:
             b=[[0, 0.2], [0.2, 0]],
             alpha=2.0,
         )
-        osc.set_state([[0.05, 0.9]], [[0.0, -0.3]])  # off the cycle: the stiff part matters
+        osc.set_state([[0.05, 0.7]], [[0.0, -0.3]])  # off the cycle: inside and outside
         return trajectory(osc, int(round(2.0 / dt)), dt)
 
     coarse, fine = run(DT), run(DT / 100)[:, ::100]
-    assert np.abs(coarse - fine).max() < 1e-3  # rad, on swings of 0.45-0.55 rad
+    assert np.abs(coarse - fine).max() < 1e-3  # rad, on swings of 0.45-0.6 rad
 
 
 # --- bad parameters --------------------------------------------------------------------------

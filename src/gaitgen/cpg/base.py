@@ -24,8 +24,13 @@ class Oscillator(Protocol):
         """(population, oscillators)."""
         ...
 
-    def reset(self) -> None:
-        """Back to time 0 with the current parameters (a pending parameter change is completed)."""
+    def reset(self, phase: ArrayLike | None = None) -> None:
+        """Back to time 0 with the current parameters (a pending parameter change is completed),
+        each oscillator at phase (default: the phase given at construction)."""
+        ...
+
+    def phases(self) -> np.ndarray:
+        """Current phases (population, oscillators) in (-pi, pi]."""
         ...
 
     def step(self, dt: float, feedback: np.ndarray | None = None) -> None:

@@ -35,8 +35,9 @@ class LimitCycle:
     a[p, i, j] the weight of j into i (see `gaitgen.cpg.network` to build them). phase is where
     each oscillator starts on its cycle.
 
-    Energies below MIN_ENERGY are raised to it: with E -> 0 the damping term (x^2+v^2)/E blows up
-    and the RK4 step overflows; an amplitude of 0.01 rad is a still joint for the robot.
+    Energies below MIN_ENERGY are raised to it: with E -> 0 the damping term (x^2+v^2)/E grows
+    without bound (the feasibility probe's RK4 overflowed; here it would cost ever more substeps),
+    and an amplitude of 0.01 rad is a still joint for the robot anyway.
     Changes of energy and offset while running follow a critically damped path
     (`gaitgen.cpg.base.Smoothed`); a change of tau takes effect at once, which only bends the
     output because x and v are continuous.
@@ -137,9 +138,10 @@ class LimitCycle:
         """RK4 substeps each candidate needs for dt, or None when one step suits them all."""
         n = self._shape[1]
         square = self._z * self._z
-        stiffness = 3.0 * ((square[:, :n] + square[:, n:]) * self._pull_per_energy).max(axis=1) - self._pull
-        if stiffness.max() * dt <= self.STABLE_STEP:
+        pull_ratio = (square[:, :n] + square[:, n:]) * self._pull_per_energy  # (alpha / tau) r^2 / E
+        if 3.0 * pull_ratio.max() * dt <= self.STABLE_STEP:  # the usual case, checked cheaply
             return None
+        stiffness = 3.0 * pull_ratio.max(axis=1) - self._pull
         return np.maximum(1.0, np.ceil(stiffness * dt / self.STABLE_STEP))
 
     def _rk4(self, z: np.ndarray, h: float | np.ndarray, drive: np.ndarray | None) -> np.ndarray:
@@ -148,7 +150,13 @@ class LimitCycle:
         k2 = self._derivative(z + half * k1, drive)
         k3 = self._derivative(z + half * k2, drive)
         k4 = self._derivative(z + h * k3, drive)
-        return z + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+        k2 += k3
+        k2 *= 2.0
+        k2 += k1
+        k2 += k4
+        k2 *= h / 6.0
+        k2 += z
+        return k2
 
     def _derivative(self, z: np.ndarray, drive: np.ndarray | None) -> np.ndarray:
         n = self._shape[1]

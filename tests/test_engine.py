@@ -1,0 +1,125 @@
+"""The evaluation engine: batched and per-step paths agree, results are repeatable, metrics are right."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gaitgen.gaits import load_gait
+from gaitgen.sim.engine import Engine, Trajectories, open_loop_commands, run_per_step
+from gaitgen.sim.episode import EpisodeConfig
+from gaitgen.sim.evaluate import Evaluator
+from gaitgen.sim.fitness import FAILED_FITNESS, score
+
+SHORT = EpisodeConfig(episode_s=2.0, settle_s=0.5, chunk_s=0.5)
+
+
+@pytest.fixture(scope="module")
+def frontal(robot):
+    return load_gait("frontal", robot.joint_names)
+
+
+def genes_for(frontal, count: int, seed: int = 3) -> np.ndarray:
+    return np.random.default_rng(seed).random((count, len(frontal.codec("limit-cycle").genes)))
+
+
+def test_per_step_path_equals_batched_path(robot, frontal):
+    genes = genes_for(frontal, 3)
+    codec = frontal.codec("limit-cycle")
+    ids = robot.joint_ids(frontal.joints)
+    batched_cmd = open_loop_commands(robot, ids, frontal.oscillator("limit-cycle", codec.decode(genes)), SHORT)
+    with Engine(robot, 2) as engine:
+        batched = engine.simulate(batched_cmd, SHORT)
+    stepped = run_per_step(robot, ids, frontal.oscillator("limit-cycle", codec.decode(genes)), SHORT)
+    assert np.array_equal(batched.fall_step, stepped.fall_step)
+    assert np.array_equal(np.isnan(batched.torso), np.isnan(stepped.torso))
+    assert np.array_equal(np.nan_to_num(batched.torso), np.nan_to_num(stepped.torso))
+    a, b = score(batched, frontal.target_direction, 5.305), score(stepped, frontal.target_direction, 5.305)
+    assert np.array_equal(a.fitness, b.fitness)
+
+
+def test_same_genes_same_numbers_whatever_the_workers(robot, frontal):
+    genes = genes_for(frontal, 6, seed=11)
+    results = []
+    for workers in (1, 2, 1):
+        evaluator = Evaluator(robot, frontal, "limit-cycle", SHORT, workers)
+        try:
+            results.append(evaluator(genes))
+        finally:
+            evaluator.close()
+    for other in results[1:]:
+        assert np.array_equal(results[0].fitness, other.fitness)
+        assert np.array_equal(np.nan_to_num(results[0].fall_time_s, nan=-1), np.nan_to_num(other.fall_time_s, nan=-1))
+
+
+def test_fallen_candidates_are_dropped_early(robot, frontal):
+    genes = genes_for(frontal, 8, seed=5)
+    evaluator = Evaluator(robot, frontal, "limit-cycle", SHORT, 2)
+    try:
+        traj = evaluator.trajectories(genes)
+    finally:
+        evaluator.close()
+    full = genes.shape[0] * SHORT.ticks(robot) * robot.control_substeps
+    fell = traj.fall_step >= 0
+    assert fell.any(), "random genes should include fallers"
+    assert traj.steps_simulated < full
+    for row in np.flatnonzero(fell):  # nothing recorded after the fall
+        assert np.isnan(traj.torso[row, traj.fall_step[row] + 1 :]).all()
+
+
+def test_bad_commands_fail_that_candidate_only(robot, frontal):
+    genes = genes_for(frontal, 3)
+    evaluator = Evaluator(robot, frontal, "limit-cycle", SHORT, 2)
+    try:
+        commands = evaluator.commands(genes)
+        commands[1, 60:, :] = 1e12  # far outside anything a servo can do: clipped ctrl, but...
+        commands[1, 60:, 0] = np.nan  # ...a NaN control makes MuJoCo give up on that simulation
+        traj = evaluator.engine.simulate(commands, SHORT)
+        metrics = evaluator.score(traj)
+        clean = evaluator(genes)
+    finally:
+        evaluator.close()
+    assert metrics.failure[1] is not None and "physics" in metrics.failure[1]
+    assert metrics.fitness[1] == FAILED_FITNESS
+    assert metrics.failure[0] is None and metrics.failure[2] is None
+    assert metrics.fitness[0] == clean.fitness[0] and metrics.fitness[2] == clean.fitness[2]
+
+
+def _synthetic(speed: float, side_speed: float, yaw_rate: float, fall_at: int | None) -> Trajectories:
+    dt, steps, settle = 0.01, 1100, 100
+    t = (np.arange(steps) + 1) * dt
+    moving = np.clip(t - settle * dt, 0, None)
+    yaw = yaw_rate * moving
+    torso = np.zeros((1, steps, 7))
+    torso[0, :, 0] = speed * moving
+    torso[0, :, 1] = side_speed * moving
+    torso[0, :, 2] = 0.3 + 0.01 * np.sin(2 * np.pi * t)
+    torso[0, :, 3] = np.cos(yaw / 2)
+    torso[0, :, 6] = np.sin(yaw / 2)
+    fall = np.array([-1 if fall_at is None else fall_at])
+    if fall_at is not None:
+        torso[0, fall_at + 1 :] = np.nan
+    power = np.full((1, steps), 2.0)
+    start = np.array([0, 0, 0.3, 1, 0, 0, 0.0])
+    return Trajectories(torso, power, fall, [None], dt, settle, start=start)
+
+
+def test_metrics_on_a_synthetic_walk():
+    m = score(_synthetic(0.2, 0.01, 0.02, None), np.array([1.0, 0.0]), mass_kg=5.0, gravity=10.0)
+    assert m.distance_m[0] == pytest.approx(2.0, rel=1e-3)
+    assert m.drift_m[0] == pytest.approx(0.1, rel=1e-3)
+    assert m.speed_mps[0] == pytest.approx(0.2, rel=1e-3)
+    assert m.fitness[0] == pytest.approx(2.0 - 0.5 * 0.1, rel=1e-3)
+    assert not m.fell[0] and np.isnan(m.fall_time_s[0]) and m.standing_s[0] == pytest.approx(10.0)
+    assert m.heading_change_rad[0] == pytest.approx(0.2, abs=1e-3)
+    assert m.height_oscillation_m[0] == pytest.approx(0.01 / np.sqrt(2), rel=0.02)
+    assert m.energy_j[0] == pytest.approx(2.0 * 10.0, rel=0.01)
+    assert m.cost_of_transport[0] == pytest.approx(20.0 / (5.0 * 10.0 * np.hypot(2.0, 0.1)), rel=0.01)
+
+
+def test_metrics_of_a_fall_and_of_another_target():
+    # falls 4 s into the episode, walking along -y while the target is -y
+    m = score(_synthetic(0.0, -0.1, 0.0, fall_at=100 + 399), np.array([0.0, -1.0]), mass_kg=5.0)
+    assert m.fell[0] and m.fall_time_s[0] == pytest.approx(4.0)
+    assert m.distance_m[0] == pytest.approx(0.4, rel=1e-2)
+    assert m.fitness[0] == pytest.approx(0.4 * 4.0 / 10.0, rel=1e-2)
