@@ -111,7 +111,7 @@ class CMAES:
 
         x0 = np.random.default_rng(seed).random(n_genes)
         options = {"popsize": population, "seed": seed + 1, "bounds": [0.0, 1.0], "verbose": -9,
-                   "CMA_stds": None}
+                   "randn": _Randn(seed + 2)}
         outer = np.random.get_state()
         try:
             self._es = cma.CMAEvolutionStrategy(x0, sigma0, options)
@@ -149,6 +149,20 @@ class CMAES:
     def restore(self, blob: bytes) -> None:
         saved = pickle.loads(blob)
         self._es, self._random, self._asked = saved["es"], saved["random"], saved["asked"]
+
+
+class _Randn:
+    """cma's normal sampler with a random state of its own, pickled along with the strategy.
+
+    cma's default, numpy's global randn, is a bound method of the global RandomState: a pickle
+    of the strategy would carry a stale copy of it, and a resumed run would sample differently.
+    """
+
+    def __init__(self, seed: int) -> None:
+        self.state = np.random.RandomState(seed)
+
+    def __call__(self, *shape: int) -> np.ndarray:
+        return self.state.standard_normal(shape)
 
 
 def make_optimizer(kind: str, n_genes: int, population: int, seed: int) -> Optimizer:
