@@ -3,48 +3,14 @@
 from __future__ import annotations
 
 import argparse
-import json
+import importlib
 import os
 import sys
 from pathlib import Path
 from typing import Any, Callable
 
+from gaitgen.cli_support import Parser, emit, positive, print_pairs
 from gaitgen.errors import UsageError
-
-
-class _Parser(argparse.ArgumentParser):
-    """argparse that reports bad arguments as one line and exit code 2."""
-
-    def error(self, message: str) -> None:  # type: ignore[override]
-        raise UsageError(f"{self.prog}: {message}")
-
-
-def _emit(summary: dict[str, Any], as_json: bool, human: Callable[[dict[str, Any]], None]) -> None:
-    if as_json:
-        print(json.dumps(summary))
-    else:
-        human(summary)
-
-
-def _print_pairs(summary: dict[str, Any]) -> None:
-    width = max(len(k) for k in summary)
-    for key, value in summary.items():
-        if isinstance(value, float):
-            value = f"{value:.4g}"
-        print(f"{key:<{width}}  {value}")
-
-
-def _positive(kind: type, name: str) -> Callable[[str], Any]:
-    def parse(text: str) -> Any:
-        try:
-            value = kind(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
-        if not value > 0:
-            raise argparse.ArgumentTypeError(f"{name} must be > 0, got {text}")
-        return value
-
-    return parse
 
 
 # --- commands ------------------------------------------------------------------------------
@@ -96,7 +62,7 @@ def cmd_model(args: argparse.Namespace) -> None:
         if "exported" in s:
             print(f"wrote {s['exported']} (open it with: python -m mujoco.viewer --mjcf {s['exported']})")
 
-    _emit(summary, args.json, human)
+    emit(summary, args.json, human)
 
 
 def _add_model(sub: argparse._SubParsersAction) -> None:
@@ -110,12 +76,12 @@ def cmd_stand(args: argparse.Namespace) -> None:
     from gaitgen.sim.stand import stand
 
     report = stand(_robot(), args.seconds).to_dict()
-    _emit(report, args.json, _print_pairs)
+    emit(report, args.json, print_pairs)
 
 
 def _add_stand(sub: argparse._SubParsersAction) -> None:
     parser = sub.add_parser("stand", help="simulate the robot holding its stand pose")
-    parser.add_argument("--seconds", type=_positive(float, "--seconds"), default=10.0, help="duration (default 10)")
+    parser.add_argument("--seconds", type=positive(float, "--seconds"), default=10.0, help="duration (default 10)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.set_defaults(func=cmd_stand)
 
@@ -148,8 +114,8 @@ def cmd_snapshot(args: argparse.Namespace) -> None:
 def _add_snapshot(sub: argparse._SubParsersAction) -> None:
     parser = sub.add_parser("snapshot", help="render a picture of the standing robot (headless)")
     parser.add_argument("--out", required=True, metavar="PATH.png", help="image file to write")
-    parser.add_argument("--width", type=_positive(int, "--width"), default=640)
-    parser.add_argument("--height", type=_positive(int, "--height"), default=480)
+    parser.add_argument("--width", type=positive(int, "--width"), default=640)
+    parser.add_argument("--height", type=positive(int, "--height"), default=480)
     parser.set_defaults(func=cmd_snapshot)
 
 
@@ -160,7 +126,7 @@ def cmd_bench(args: argparse.Namespace) -> None:
         summary = bench.physics(_robot())
     else:
         summary = bench.engine(_robot())
-    _emit(summary, args.json, _print_pairs)
+    emit(summary, args.json, print_pairs)
 
 
 def _add_bench(sub: argparse._SubParsersAction) -> None:
@@ -193,7 +159,7 @@ def cmd_evolve(args: argparse.Namespace) -> None:
         print(f"wrote {s['out']}/ (best.json, history.csv, run.toml, plots/fitness.png)")
         print(f"replay it: gaitgen replay {s['best']} --seconds 30 --video {s['out']}/walk.mp4")
 
-    _emit(summary, args.json, human)
+    emit(summary, args.json, human)
 
 
 def _add_evolve(sub: argparse._SubParsersAction) -> None:
@@ -204,18 +170,18 @@ def _add_evolve(sub: argparse._SubParsersAction) -> None:
     defaults = RunConfig()
     parser = sub.add_parser("evolve", help="evolve a gait (GA or CMA-ES tuning a CPG, scored in MuJoCo)")
     parser.add_argument("gait", help="a shipped gait (frontal, ...) or a gait .toml file")
-    parser.add_argument("--generations", type=_positive(int, "--generations"), default=defaults.generations)
+    parser.add_argument("--generations", type=positive(int, "--generations"), default=defaults.generations)
     parser.add_argument("--population", type=int, default=None, help="default: 2 x the number of genes")
     parser.add_argument("--optimizer", choices=OPTIMIZERS, default=defaults.optimizer)
     parser.add_argument("--oscillator", choices=OSCILLATORS, default=defaults.oscillator)
     parser.add_argument("--seed", type=int, default=defaults.seed)
-    parser.add_argument("--workers", type=_positive(int, "--workers"), default=defaults.workers,
+    parser.add_argument("--workers", type=positive(int, "--workers"), default=defaults.workers,
                         help=f"threads (default: the number of cores, {defaults.workers})")
     parser.add_argument("--backend", choices=BACKENDS, default=defaults.backend)
     parser.add_argument("--address", help="Ray cluster address (with --backend ray)")
-    parser.add_argument("--episode", type=_positive(float, "--episode"), default=defaults.episode_s,
+    parser.add_argument("--episode", type=positive(float, "--episode"), default=defaults.episode_s,
                         metavar="SECONDS", help=f"episode length scored (default {defaults.episode_s:g})")
-    parser.add_argument("--validate", type=_positive(float, "--validate"), default=defaults.validate_s,
+    parser.add_argument("--validate", type=positive(float, "--validate"), default=defaults.validate_s,
                         metavar="SECONDS", help="episode length each generation's best is validated on")
     parser.add_argument("--out", help="run directory (default runs/GAIT-OPTIMIZER-sSEED)")
     parser.add_argument("--resume", action="store_true", help="continue the run in --out from its checkpoint")
@@ -250,13 +216,13 @@ def cmd_replay(args: argparse.Namespace) -> None:
         if "video" in s:
             print(f"wrote {s['video']} ({s['video_frames']} frames)")
 
-    _emit(summary, args.json, human)
+    emit(summary, args.json, human)
 
 
 def _add_replay(sub: argparse._SubParsersAction) -> None:
     parser = sub.add_parser("replay", help="run a result file's gait and report (optionally a video)")
     parser.add_argument("result", metavar="RESULT.json")
-    parser.add_argument("--seconds", type=_positive(float, "--seconds"), default=30.0, help="episode (default 30)")
+    parser.add_argument("--seconds", type=positive(float, "--seconds"), default=30.0, help="episode (default 30)")
     parser.add_argument("--video", metavar="PATH.mp4", help="write a video following the robot")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.set_defaults(func=cmd_replay)
@@ -270,14 +236,14 @@ def cmd_experiment(args: argparse.Namespace) -> None:
     out.mkdir(parents=True, exist_ok=True)
     summary = experiment.run(args, out)
     summary.setdefault("out", str(out))
-    _emit(summary, args.json, _print_pairs)
+    emit(summary, args.json, print_pairs)
 
 
 def _add_experiment(sub: argparse._SubParsersAction) -> None:
     from gaitgen.experiments import registry
 
     parser = sub.add_parser("experiment", help="run one of the thesis' experiments")
-    names = parser.add_subparsers(dest="name", required=True, metavar="NAME", parser_class=_Parser)
+    names = parser.add_subparsers(dest="name", required=True, metavar="NAME", parser_class=Parser)
     for name, experiment in registry().items():
         one = names.add_parser(name, help=experiment.help, description=experiment.help)
         one.add_argument("--out", help="directory for the plot and CSV (default runs/experiments/NAME)")
@@ -287,15 +253,20 @@ def _add_experiment(sub: argparse._SubParsersAction) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="gaitgen", description=__doc__)
+    parser = Parser(prog="gaitgen", description=__doc__)
     from gaitgen import __version__
 
     parser.add_argument("--version", action="version", version=f"gaitgen {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=_Parser)
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=Parser)
     for add in _COMMANDS:
         add(sub)
+    for module in COMMAND_MODULES:
+        importlib.import_module(module).add_command(sub)
     return parser
 
+
+# Commands that live beside their feature, each module with add_command(subparsers).
+COMMAND_MODULES: tuple[str, ...] = ()
 
 _COMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [
     _add_model, _add_stand, _add_view, _add_snapshot, _add_evolve, _add_replay, _add_bench, _add_experiment,
