@@ -50,3 +50,42 @@ def physics(robot: RobotModel, batch: int = 32, seconds: float = 5.0) -> dict:
         "realtime_factor_1": one * robot.model.opt.timestep,
         "realtime_factor_2": two * robot.model.opt.timestep,
     }
+
+
+def _best_rate(run, work: int, repeats: int) -> float:
+    best = 0.0
+    for _ in range(repeats):
+        start = time.perf_counter()
+        run()
+        best = max(best, work / (time.perf_counter() - start))
+    return best
+
+
+def engine(robot: RobotModel, batch: int = 32, seconds: float = 10.0, repeats: int = 3) -> dict:
+    """The engine (chunked rollout, fall checks, scoring) against one plain `mujoco.rollout` call.
+
+    Same model, episode, threads and constant controls (the stand pose), in this process, so
+    the ratio is the engine's overhead and does not depend on the machine's speed.
+    """
+    from gaitgen.sim.engine import Engine
+    from gaitgen.sim.episode import EpisodeConfig
+    from gaitgen.sim.fitness import score
+
+    config = EpisodeConfig(episode_s=seconds)
+    ticks = config.ticks(robot)
+    steps = ticks * robot.control_substeps
+    commands = np.broadcast_to(robot.stand_ctrl, (batch, ticks, robot.model.nu)).copy()
+    mass = mujoco.mj_getTotalmass(robot.model)
+    target = np.array([1.0, 0.0])
+    out: dict = {"batch": batch, "episode_s": seconds + config.settle_s, "steps_per_episode": steps}
+    for workers in (1, 2):
+        with Engine(robot, workers) as eng:
+            rate = _best_rate(lambda: score(eng.simulate(commands, config), target, mass), batch * steps, repeats)
+        out[f"engine_steps_per_s_{workers}"] = rate
+        out[f"rollout_steps_per_s_{workers}"] = rollout_steps_per_s(robot, workers, batch, steps, repeats)
+    out["engine_steps_per_s"] = out["engine_steps_per_s_2"]
+    out["rollout_steps_per_s"] = out["rollout_steps_per_s_2"]
+    out["ratio"] = out["engine_steps_per_s_2"] / out["rollout_steps_per_s_2"]
+    out["ratio_1"] = out["engine_steps_per_s_1"] / out["rollout_steps_per_s_1"]
+    out["scaling_2_over_1"] = out["engine_steps_per_s_2"] / out["engine_steps_per_s_1"]
+    return out
