@@ -153,3 +153,30 @@ def test_bad_result_files_and_existing_runs(tmp_path, capsys):
     assert main(["evolve", "frontal", *TINY, "--generations", "2", "--seed", "77", "--out", str(best.parent),
                  "--resume"]) == 2
     assert "seed" in capsys.readouterr().err
+
+
+DATA = Path(__file__).parent / "data"
+
+
+def test_a_known_walk_walks_and_a_known_bad_gait_falls_every_time(capsys):
+    """A gait found by `gaitgen evolve frontal` (seed 0) still walks; extreme genes still fall."""
+    walk = [run(["replay", str(DATA / "frontal-walk.json"), "--seconds", "8", "--json"], capsys) for _ in range(2)]
+    assert walk[0] == walk[1]
+    assert not walk[0]["fell"] and walk[0]["speed_mps"] > 0.12 and walk[0]["drift_m"] < 0.1 * walk[0]["distance_m"]
+
+    from gaitgen.gaits import load_gait
+    from gaitgen.robots import load
+    from gaitgen.sim.episode import EpisodeConfig
+    from gaitgen.sim.evaluate import Evaluator
+    import numpy as np
+
+    robot = load()
+    evaluator = Evaluator(robot, load_gait("frontal", robot.joint_names), "limit-cycle", EpisodeConfig(episode_s=4), 1)
+    try:
+        extreme = np.ones((2, len(evaluator.codec.genes)))  # slowest period, largest swings, deepest crouch
+        extreme[1, :] = 0.0
+        extreme[1, 0] = 1.0
+        first, second = evaluator(extreme), evaluator(extreme)
+    finally:
+        evaluator.close()
+    assert first.fell.all() and np.array_equal(first.fall_time_s, second.fall_time_s)
