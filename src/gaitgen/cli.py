@@ -26,12 +26,9 @@ def cmd_model(args: argparse.Namespace) -> None:
 
     robot = _robot()
     if args.export:
-        from gaitgen.report.render import writable
+        from gaitgen.storage import atomic_write, writable
 
-        path = writable(Path(args.export))
-        tmp = path.with_name(f".{path.name}.partial")
-        tmp.write_text(robot.to_xml())
-        tmp.replace(path)
+        atomic_write(writable(Path(args.export)), robot.to_xml().encode())
     joints = [
         {"name": j.name, "lower_rad": j.lower, "upper_rad": j.upper, "max_torque_nm": j.max_torque,
          "max_speed_rad_s": j.max_speed}
@@ -101,7 +98,8 @@ def _add_view(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_snapshot(args: argparse.Namespace) -> None:
-    from gaitgen.report.render import frames, save_png, writable
+    from gaitgen.report.render import frames, save_png
+    from gaitgen.storage import writable
 
     path = writable(Path(args.out))
     if path.suffix.lower() != ".png":
@@ -195,7 +193,7 @@ def cmd_replay(args: argparse.Namespace) -> None:
     result = load_result(Path(args.result))
     video = None
     if args.video:
-        from gaitgen.report.render import writable
+        from gaitgen.storage import writable
 
         video = writable(Path(args.video))
     metrics, traj = replay(result, args.seconds, keep_qpos=video is not None)

@@ -1,36 +1,20 @@
-"""The run directory's files, each written atomically (temp file, fsync, rename).
-
-A reader never sees half a file: a kill or a full disk mid-write leaves the previous version.
-"""
+"""The run directory's files (each written atomically, see gaitgen.storage) and their readers."""
 
 from __future__ import annotations
 
 import csv
 import io
 import json
-import os
 import pickle
 from pathlib import Path
 from typing import Any
 
 from gaitgen import __version__
 from gaitgen.errors import UsageError
+from gaitgen.storage import atomic_write
 
 RESULT_FORMAT = 1
 CHECKPOINT_FORMAT = 1
-
-
-def atomic_write(path: Path, data: bytes) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    try:
-        with open(tmp, "wb") as handle:
-            handle.write(data)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(tmp, path)
-    except OSError as error:
-        tmp.unlink(missing_ok=True)
-        raise UsageError(f"cannot write {path}: {error.strerror or error}") from None
 
 
 def write_json(path: Path, value: Any) -> None:

@@ -27,6 +27,7 @@ from gaitgen.evolve.optimizers import OPTIMIZERS, make_optimizer
 from gaitgen.gaits import OSCILLATORS, Gait, load_gait
 from gaitgen.robots import load
 from gaitgen.sim.episode import EpisodeConfig
+from gaitgen.storage import atomic_path
 
 BACKENDS = ("local", "ray")
 # What a resumed run must share with the run it continues (generations may grow).
@@ -238,7 +239,6 @@ def _plot(history: list[dict[str, Any]], path: Path, config: RunConfig) -> None:
     ax.legend()
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    tmp = path.with_name(f".{path.stem}.tmp.png")
-    fig.savefig(tmp, dpi=110)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
     plt.close(fig)
-    os.replace(tmp, path)

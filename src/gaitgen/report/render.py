@@ -11,7 +11,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-from gaitgen.errors import UsageError  # noqa: E402
+from gaitgen.storage import atomic_path, writable  # noqa: E402,F401  (writable: re-exported for commands)
 from gaitgen.robots import RobotModel  # noqa: E402
 
 
@@ -37,20 +37,11 @@ def frames(robot: RobotModel, qpos: Iterable[np.ndarray], width: int = 640, heig
             yield renderer.render().copy()
 
 
-def writable(path: Path) -> Path:
-    """Check up front that a file can be written there (no half-written output later)."""
-    parent = path.resolve().parent
-    if not parent.is_dir():
-        raise UsageError(f"cannot write {path}: directory {parent} does not exist")
-    if not os.access(parent, os.W_OK):
-        raise UsageError(f"cannot write {path}: directory {parent} is not writable")
-    return path
-
-
 def save_png(image: np.ndarray, path: Path) -> None:
     import imageio.v3 as iio
 
-    _atomic_write(path, lambda tmp: iio.imwrite(tmp, image, extension=".png"))
+    with atomic_path(path) as tmp:
+        iio.imwrite(tmp, image, extension=".png")
 
 
 def save_video(images: Iterable[np.ndarray], path: Path, fps: int) -> int:
@@ -58,22 +49,9 @@ def save_video(images: Iterable[np.ndarray], path: Path, fps: int) -> int:
     import imageio.v2 as imageio
 
     count = 0
-
-    def write(tmp: Path) -> None:
-        nonlocal count
+    with atomic_path(path) as tmp:
         with imageio.get_writer(tmp, fps=fps, codec="libx264", format="FFMPEG", macro_block_size=8) as writer:
             for image in images:
                 writer.append_data(image)
                 count += 1
-
-    _atomic_write(path, write)
     return count
-
-
-def _atomic_write(path: Path, write) -> None:
-    tmp = path.with_name(f".{path.stem}.partial{path.suffix}")
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
