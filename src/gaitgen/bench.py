@@ -88,4 +88,22 @@ def engine(robot: RobotModel, batch: int = 32, seconds: float = 10.0, repeats: i
     out["ratio"] = out["engine_steps_per_s_2"] / out["rollout_steps_per_s_2"]
     out["ratio_1"] = out["engine_steps_per_s_1"] / out["rollout_steps_per_s_1"]
     out["scaling_2_over_1"] = out["engine_steps_per_s_2"] / out["engine_steps_per_s_1"]
+    out["peak_rss_mb_population_100"] = peak_memory_mb(robot, population=100, seconds=seconds)
     return out
+
+
+def peak_memory_mb(robot: RobotModel, population: int, seconds: float) -> float:
+    """Peak resident memory of this process after one frontal generation of `population`."""
+    import resource
+
+    from gaitgen.gaits import load_gait
+    from gaitgen.sim.episode import EpisodeConfig
+    from gaitgen.sim.evaluate import Evaluator
+
+    gait = load_gait("frontal", robot.joint_names)
+    evaluator = Evaluator(robot, gait, "limit-cycle", EpisodeConfig(episode_s=seconds), workers=2)
+    try:
+        evaluator(np.random.default_rng(0).random((population, len(evaluator.codec.genes))))
+    finally:
+        evaluator.close()
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
