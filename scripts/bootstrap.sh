@@ -9,6 +9,8 @@ want_tests=${1:-}
 
 need_debs=()
 ldconfig -p 2>/dev/null | grep -q 'libEGL.so.1' || need_debs+=(libegl1 libegl-mesa0 libgl1-mesa-dri libglvnd0)
+# the report test opens the page in headless Chromium
+if [ "$want_tests" = "--test" ] && ! command -v chromium >/dev/null 2>&1; then need_debs+=(chromium); fi
 if [ ${#need_debs[@]} -gt 0 ]; then
   if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
     echo "bootstrap: installing Debian packages: ${need_debs[*]}" >&2

@@ -264,7 +264,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 # Commands that live beside their feature, each module with add_command(subparsers).
-COMMAND_MODULES: tuple[str, ...] = ()
+COMMAND_MODULES: tuple[str, ...] = ("gaitgen.sim.race", "gaitgen.sim.motion", "gaitgen.report.html")
 
 _COMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [
     _add_model, _add_stand, _add_view, _add_snapshot, _add_evolve, _add_replay, _add_bench, _add_experiment,

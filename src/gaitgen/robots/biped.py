@@ -208,7 +208,9 @@ def _add_floor(spec: mujoco.MjSpec, physics: Physics) -> None:
         name="grid", type=mujoco.mjtTexture.mjTEXTURE_2D, builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
         rgb1=[0.22, 0.42, 0.25], rgb2=[0.26, 0.48, 0.29], width=256, height=256,
     )
-    spec.add_material(name="grid", textures=["", grid.name], texrepeat=[8, 8], reflectance=0.05)
+    textures = [""] * int(mujoco.mjtTextureRole.mjNTEXROLE)  # one slot per role: MjSpec's attach reads them all
+    textures[int(mujoco.mjtTextureRole.mjTEXROLE_RGB)] = grid.name
+    spec.add_material(name="grid", textures=textures, texrepeat=[8, 8], reflectance=0.05)
     spec.worldbody.add_light(pos=[0, 0, 3], dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, diffuse=[0.7, 0.7, 0.7])
     spec.worldbody.add_geom(
         name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05], material="grid",

@@ -92,7 +92,7 @@ class Engine:
         population, ticks, _ = commands.shape
         steps = ticks * sub
         chunk = config.chunk_steps(robot)
-        result = _empty(robot, population, steps, config, keep_qpos)
+        result = empty_trajectories(robot, population, steps, config, keep_qpos)
         state = initial_states(robot, population)
         alive = np.arange(population)
         for c0 in range(0, steps, chunk):
@@ -102,7 +102,7 @@ class Engine:
             control = np.repeat(commands[alive, c0 // sub : c1 // sub], sub, axis=1)
             states, _ = self._pool.rollout(model, self._datas, state[alive], control, nstep=c1 - c0)
             result.steps_simulated += alive.size * (c1 - c0)
-            ended = _record(robot, result, alive, c0, states, control)
+            ended = record_chunk(robot, result, alive, c0, states, control)
             state[alive] = states[:, -1]
             alive = alive[~ended]
         return result
@@ -127,7 +127,7 @@ def run_per_step(
     steps = ticks * sub
     chunk = config.chunk_steps(robot)
     dt = robot.biped.physics.control_period
-    result = _empty(robot, population, steps, config, keep_qpos)
+    result = empty_trajectories(robot, population, steps, config, keep_qpos)
     datas = [mujoco.MjData(model) for _ in range(population)]
     for data, state in zip(datas, initial_states(robot, population)):
         mujoco.mj_setState(model, data, state, FULL)
@@ -148,7 +148,7 @@ def run_per_step(
                 mujoco.mj_step(model, datas[p])
                 mujoco.mj_getState(model, datas[p], states[k, s], FULL)
         control = np.repeat(command[live, None], sub, axis=1)
-        alive[live] = ~_record(robot, result, live, c0, states, control)
+        alive[live] = ~record_chunk(robot, result, live, c0, states, control)
         result.steps_simulated += live.size * sub
         oscillator.step(dt, None if feedback is None else feedback(datas))
         if not alive.any():
@@ -156,7 +156,7 @@ def run_per_step(
     return result
 
 
-def _empty(robot: RobotModel, population: int, steps: int, config: EpisodeConfig, keep_qpos: bool) -> Trajectories:
+def empty_trajectories(robot: RobotModel, population: int, steps: int, config: EpisodeConfig, keep_qpos: bool) -> Trajectories:
     return Trajectories(
         torso=np.full((population, steps, 7), np.nan),
         power=np.zeros((population, steps)),
@@ -169,7 +169,7 @@ def _empty(robot: RobotModel, population: int, steps: int, config: EpisodeConfig
     )
 
 
-def _record(robot: RobotModel, result: Trajectories, rows: np.ndarray, c0: int, states: np.ndarray,
+def record_chunk(robot: RobotModel, result: Trajectories, rows: np.ndarray, c0: int, states: np.ndarray,
             control: np.ndarray) -> np.ndarray:
     """Store a chunk of states (rows, n, nstate) starting at step c0; return which rows ended.
 

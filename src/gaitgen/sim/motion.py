@@ -214,7 +214,7 @@ def gait_motion(robot: RobotModel, result, periods: int, step_s: float) -> Expor
     config = EpisodeConfig(episode_s=EXPORT_WARMUP_S + 3 * guess * (periods + 2), settle_s=settle)
     commands = result_commands(robot, result, config)
     dt = robot.biped.physics.control_period
-    first = int(round((settle + EXPORT_WARMUP_S) / dt))
+    first = round((settle + EXPORT_WARMUP_S) / dt)
     steady = commands[first:, robot.joint_ids(result.gait.joints)]
     lead = int(np.argmax(np.ptp(steady, axis=0)))
     try:
@@ -222,7 +222,7 @@ def gait_motion(robot: RobotModel, result, periods: int, step_s: float) -> Expor
     except ValueError:
         raise UsageError(f"result file {result.path}: the gait does not oscillate, so it has no cycle to export") from None
     start = first * dt + float(upward_crossings(steady[:, lead], dt)[0])
-    count = max(2, int(round(periods * period / step_s)))
+    count = max(2, round(periods * period / step_s))
     rel = np.round(np.arange(count + 1) * periods * period / count, 3)
     angles = interpolate(np.arange(len(commands)) * dt, commands, start + rel)
     names = [j.name for j in robot.biped.hinges]

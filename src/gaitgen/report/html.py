@@ -1,0 +1,322 @@
+"""`gaitgen report DIR`: one self-contained HTML page for a run or an experiment directory.
+
+A run directory (it has best.json) gets its settings (run.toml), the fitness curves (plots/
+fitness.png, or drawn from history.csv), the best gait's metrics and parameters, a plot of
+CPG command against simulated joint angle for each gait joint (a short replay, made here,
+the thesis' Fig. 3.5) and its videos. Any other directory is an experiment's: every PNG and
+CSV table under it. Images are embedded (base64) so the page can be mailed; a video is
+embedded when small and otherwise referenced relative to the page, so keep it beside it.
+
+Every number taken from best.json sits in a cell with `data-key` (e.g. `metrics.speed_mps`) so
+that a test can compare the page with the file, and an inline script records on load how many
+images decoded (`data-images`, `data-images-broken` on <body>).
+"""
+
+from __future__ import annotations
+
+import argparse
+import base64
+import csv
+import html
+import io
+import os
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gaitgen.cli_support import emit
+from gaitgen.errors import UsageError
+
+JOINT_PLOT_S = 2.5  # seconds of replay after the settle in the joint plot
+EMBED_VIDEO_BYTES = 4_000_000  # videos up to this size go into the page itself
+CSV_ROWS = 200  # rows of a CSV table shown (the rest are counted)
+_STYLE = """
+body{font-family:system-ui,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}
+h1{font-size:1.6em}h2{margin-top:1.8em;border-bottom:1px solid #ccc}
+table{border-collapse:collapse;margin:.5em 0}td,th{padding:.2em .7em;border-bottom:1px solid #eee;text-align:left}
+td.num{text-align:right;font-variant-numeric:tabular-nums}figure{margin:1em 0}img,video{max-width:100%}
+figcaption{color:#555;font-size:.9em}.side{display:flex;gap:2em;flex-wrap:wrap}
+"""
+_CHECK = """
+window.addEventListener("load", () => {
+  const images = Array.from(document.images);
+  const broken = images.filter((i) => !(i.complete && i.naturalWidth > 0));
+  document.body.dataset.images = String(images.length);
+  document.body.dataset.imagesBroken = String(broken.length);
+  document.body.dataset.imagesBrokenAlt = broken.map((i) => i.alt).join("|");
+});
+"""
+
+
+@dataclass(frozen=True)
+class Page:
+    title: str
+    sections: list[str]  # HTML fragments
+    images: int
+    videos: int
+
+
+def is_run(directory: Path) -> bool:
+    return (directory / "best.json").is_file()
+
+
+def build(directory: Path, page_path: Path) -> Page:
+    """The page for `directory`; `page_path` is where it will be written (for relative links)."""
+    return _run_page(directory, page_path) if is_run(directory) else _experiment_page(directory, page_path)
+
+
+def render(page: Page) -> str:
+    body = "\n".join(page.sections)
+    return (f"<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{html.escape(page.title)}</title>"
+            f"<style>{_STYLE}</style><script>{_CHECK}</script></head>\n<body>\n<h1>{html.escape(page.title)}</h1>\n"
+            f"{body}\n</body></html>\n")
+
+
+# --- a run ------------------------------------------------------------------------------------
+
+def _run_page(directory: Path, page_path: Path) -> Page:
+    from gaitgen.evolve.files import read_result
+
+    best = read_result(directory / "best.json")
+    sections, images = [], 0
+    settings = _read_toml(directory / "run.toml")
+    if settings:
+        sections.append("<h2>Settings</h2>" + _pairs_table(settings, key_prefix="run"))
+    history = _read_csv(directory / "history.csv")
+    fitness_png = directory / "plots" / "fitness.png"
+    if fitness_png.is_file():
+        sections.append("<h2>Fitness</h2>" + _figure(fitness_png.read_bytes(), "fitness per generation (plots/fitness.png)"))
+        images += 1
+    elif history:
+        sections.append("<h2>Fitness</h2>" + _figure(_fitness_plot(history), "fitness per generation (from history.csv)"))
+        images += 1
+    sections.append(_best_section(best))
+    joints, caption = _joint_plot(directory / "best.json")
+    sections.append("<h2>CPG command and joint angle</h2>" + _figure(joints, caption))
+    images += 1
+    videos = sorted(directory.glob("*.mp4"))
+    if videos:
+        sections.append("<h2>Video</h2>" + "".join(_video(v, page_path) for v in videos))
+    title = f"gaitgen run {directory.resolve().name}: {best['gait'].get('name', '?')}, {best['oscillator']}"
+    return Page(title, sections, images, len(videos))
+
+
+def _best_section(best: dict[str, Any]) -> str:
+    metrics = best.get("metrics", {})
+    validation = best.get("validation", {})
+    episode, checked = best.get("episode_s"), validation.get("episode_s")
+    names = [k for k in metrics if k != "failure"]
+    rows = "".join(
+        f"<tr><th>{html.escape(name)}</th>{_cell(metrics.get(name), f'metrics.{name}')}"
+        f"{_cell(validation.get(name), f'validation.{name}')}</tr>"
+        for name in names
+    )
+    head = (f"<tr><th>metric</th><th>episode ({_number(episode)} s)</th>"
+            f"<th>validation ({_number(checked)} s)</th></tr>")
+    parts = [f"<h2>Best gait (generation {html.escape(str(best.get('generation', '?')))})</h2>",
+             f"<div class=\"side\"><div><h3>Metrics</h3><table>{head}{rows}</table></div>",
+             "<div><h3>Parameters</h3>" + _pairs_table(best["parameters"], key_prefix="parameters") + "</div>"]
+    if best.get("offsets"):
+        parts.append("<div><h3>Joint offsets (rad)</h3>" + _pairs_table(best["offsets"], key_prefix="offsets") + "</div>")
+    parts.append("</div>")
+    return "".join(parts)
+
+
+def _joint_plot(result_path: Path) -> tuple[bytes, str]:
+    """Servo command against simulated angle for each gait joint over the settle + JOINT_PLOT_S."""
+    from gaitgen.robots import load
+    from gaitgen.sim.episode import EpisodeConfig
+    from gaitgen.sim.motion import result_commands
+    from gaitgen.sim.replay import load_result, replay
+
+    result = load_result(result_path)
+    robot = load()
+    _, traj = replay(result, JOINT_PLOT_S, keep_qpos=True)
+    config = EpisodeConfig(episode_s=JOINT_PLOT_S, settle_s=float(result.data.get("settle_s", EpisodeConfig.settle_s)))
+    commands = result_commands(robot, result, config)
+    ids = robot.joint_ids(result.gait.joints)
+    dt = robot.biped.physics.control_period
+    tick_time = np.arange(len(commands)) * dt
+    step_time = (np.arange(traj.qpos.shape[1]) + 1) * traj.timestep
+    angles = traj.qpos[0][:, robot.qpos_index[ids]]
+    plt = _pyplot()
+    columns = 3 if len(ids) > 4 else len(ids)
+    rows = -(-len(ids) // columns)
+    fig, axes = plt.subplots(rows, columns, figsize=(3.6 * columns, 2.4 * rows), sharex=True, squeeze=False)
+    for ax, joint, k, index in zip(axes.flat, result.gait.joints, ids, range(len(ids))):
+        ax.plot(tick_time, commands[:, k], drawstyle="steps-post", label="CPG command", linewidth=1.2)
+        ax.plot(step_time, angles[:, index], label="simulated angle", linewidth=1.0)
+        ax.axvline(config.settle_s, color="grey", linewidth=0.6, linestyle=":")
+        ax.set_title(joint, fontsize=9)
+        ax.grid(alpha=0.3)
+    for ax in axes.flat[len(ids):]:
+        ax.set_visible(False)
+    for ax in axes[-1]:
+        ax.set_xlabel("time (s)")
+    axes.flat[0].set_ylabel("angle (rad)")
+    axes.flat[0].legend(fontsize=7)
+    fig.tight_layout()
+    caption = (f"{JOINT_PLOT_S:g} s replay after a {config.settle_s:g} s settle (dotted line): the servo command "
+               "sent each 10 ms against the joint angle the simulation reached")
+    return _png(fig), caption
+
+
+def _fitness_plot(history: list[dict[str, str]]) -> bytes:
+    generation = np.array([float(h["generation"]) for h in history])
+    column = lambda name: np.array([float(h[name]) if h.get(name) not in (None, "") else np.nan for h in history])
+    best, mean, std = column("best"), column("mean"), column("std")
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.plot(generation, best, label="best")
+    ax.plot(generation, mean, label="mean")
+    ax.fill_between(generation, mean - std, mean + std, alpha=0.2, label="mean ± std")
+    if "best_validated" in history[0]:
+        ax.plot(generation, column("best_validated"), label="best validated")
+    ax.set_xlabel("generation")
+    ax.set_ylabel("fitness (m)")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    return _png(fig)
+
+
+# --- an experiment ----------------------------------------------------------------------------
+
+def _experiment_page(directory: Path, page_path: Path) -> Page:
+    pictures = sorted(p for p in directory.rglob("*.png") if p.resolve() != page_path.resolve())
+    tables = sorted(directory.rglob("*.csv"))
+    videos = sorted(directory.rglob("*.mp4"))
+    if not (pictures or tables or videos):
+        raise UsageError(f"report: {directory} holds no best.json (a run) and no PNG, CSV or MP4 files (an experiment)")
+    sections = []
+    if pictures:
+        sections.append("<h2>Figures</h2>" + "".join(
+            _figure(p.read_bytes(), str(p.relative_to(directory))) for p in pictures))
+    for table in tables:
+        sections.append(f"<h2>{html.escape(str(table.relative_to(directory)))}</h2>" + _csv_table(table))
+    if videos:
+        sections.append("<h2>Videos</h2>" + "".join(_video(v, page_path) for v in videos))
+    return Page(f"gaitgen experiment {directory.resolve().name}", sections, len(pictures), len(videos))
+
+
+# --- pieces -----------------------------------------------------------------------------------
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _png(fig) -> bytes:
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=100)
+    _pyplot().close(fig)
+    return buffer.getvalue()
+
+
+def _figure(png: bytes, caption: str) -> str:
+    data = base64.b64encode(png).decode()
+    alt = html.escape(caption, quote=True)
+    return f"<figure><img src=\"data:image/png;base64,{data}\" alt=\"{alt}\"><figcaption>{alt}</figcaption></figure>"
+
+
+def _video(path: Path, page_path: Path) -> str:
+    if path.stat().st_size <= EMBED_VIDEO_BYTES:
+        source = "data:video/mp4;base64," + base64.b64encode(path.read_bytes()).decode()
+    else:
+        source = Path(os.path.relpath(path.resolve(), page_path.resolve().parent)).as_posix()
+    return (f"<figure><video controls preload=\"metadata\" src=\"{html.escape(source, quote=True)}\"></video>"
+            f"<figcaption>{html.escape(path.name)}</figcaption></figure>")
+
+
+def _number(value: Any) -> str:
+    """A number as the page shows it: 6 significant digits (the test reads it back)."""
+    if isinstance(value, bool) or value is None:
+        return "—" if value is None else str(value).lower()
+    if isinstance(value, (int, float)):
+        return f"{value:.6g}"
+    return html.escape(str(value))
+
+
+def _cell(value: Any, key: str) -> str:
+    kind = "num" if isinstance(value, (int, float)) and not isinstance(value, bool) else "text"
+    return f"<td class=\"{kind}\" data-key=\"{html.escape(key, quote=True)}\">{_number(value)}</td>"
+
+
+def _pairs_table(pairs: dict[str, Any], key_prefix: str) -> str:
+    rows = "".join(f"<tr><th>{html.escape(str(k))}</th>{_cell(v, f'{key_prefix}.{k}')}</tr>" for k, v in pairs.items())
+    return f"<table>{rows}</table>"
+
+
+def _csv_table(path: Path) -> str:
+    rows = _read_csv(path)
+    if not rows:
+        return "<p>(empty table)</p>"
+    head = "".join(f"<th>{html.escape(k)}</th>" for k in rows[0])
+    body = "".join("<tr>" + "".join(_csv_cell(v) for v in row.values()) + "</tr>" for row in rows[:CSV_ROWS])
+    more = f"<p>{len(rows) - CSV_ROWS} more rows in the file.</p>" if len(rows) > CSV_ROWS else ""
+    return f"<table><tr>{head}</tr>{body}</table>{more}"
+
+
+def _csv_cell(text: str | None) -> str:
+    try:
+        return f"<td class=\"num\">{float(text):.6g}</td>"  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return f"<td>{html.escape(text or '')}</td>"
+
+
+def _read_csv(path: Path) -> list[dict[str, str]]:
+    if not path.is_file():
+        return []
+    try:
+        with open(path, newline="") as handle:
+            return list(csv.DictReader(handle))
+    except (OSError, UnicodeDecodeError, csv.Error) as error:
+        raise UsageError(f"report: cannot read {path} ({error})") from None
+
+
+def _read_toml(path: Path) -> dict[str, Any]:
+    if not path.is_file():
+        return {}
+    try:
+        return tomllib.loads(path.read_text())
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
+        raise UsageError(f"report: {path} is not valid TOML ({error})") from None
+
+
+# --- command line -----------------------------------------------------------------------------
+
+def cmd_report(args: argparse.Namespace) -> None:
+    from gaitgen.evolve.files import atomic_write
+    from gaitgen.report.render import writable
+
+    directory = Path(args.directory)
+    if not directory.is_dir():
+        raise UsageError(f"report: {directory} is not a directory")
+    out = writable(Path(args.out) if args.out else directory / "report.html")
+    if out.suffix.lower() not in (".html", ".htm"):
+        raise UsageError(f"--out must end in .html, got {args.out}")
+    page = build(directory, out)
+    text = render(page)
+    atomic_write(out, text.encode())
+    summary = {"page": str(out), "kind": "run" if is_run(directory) else "experiment", "title": page.title,
+               "images": page.images, "videos": page.videos, "bytes": len(text.encode())}
+
+    def human(s: dict[str, Any]) -> None:
+        print(f"wrote {s['page']} ({s['kind']}: {s['images']} images, {s['videos']} videos, {s['bytes'] / 1e6:.2f} MB)")
+
+    emit(summary, args.json, human)
+
+
+def add_command(sub: argparse._SubParsersAction) -> None:
+    parser = sub.add_parser("report", help="one self-contained HTML page for a run or experiment directory")
+    parser.add_argument("directory", metavar="DIR", help="a run directory (with best.json) or an experiment's")
+    parser.add_argument("--out", metavar="PAGE.html", help="the page to write (default DIR/report.html)")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.set_defaults(func=cmd_report)

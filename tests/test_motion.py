@@ -1,0 +1,184 @@
+"""Webots .motion files: reading, writing, playing as a controller, and exporting a gait."""
+
+import json
+from importlib import resources
+
+import mujoco
+import numpy as np
+import pytest
+
+from gaitgen.cli import main
+from gaitgen.errors import UsageError
+from gaitgen.sim.engine import Engine
+from gaitgen.sim.episode import EpisodeConfig
+from gaitgen.sim.fitness import score
+from gaitgen.sim.motion import (
+    Motion,
+    format_motion,
+    gait_motion,
+    motion_commands,
+    parse_motion,
+    read_motion,
+    result_commands,
+    write_motion,
+)
+from gaitgen.sim.replay import load_result
+
+# a walking frontal gait (CMA-ES, 0.19 m/s over 30 s): a result file needs only these fields
+WALK = {
+    "tau": 0.0575796954385764, "LHipPitch.offset_delta": -0.10873130091438779, "LHipPitch.amplitude": 0.1866637972413295,
+    "LKneePitch.offset": 1.0040662420326143, "LKneePitch.amplitude": 0.131588559924715,
+    "LAnklePitch.offset_delta": 0.048812446860747455, "LAnklePitch.amplitude": 0.030409371064977334,
+    "LHipPitch-LKneePitch.a": -0.7155073861818375, "LHipPitch-LKneePitch.b": -0.5448712536426941,
+    "LKneePitch-LAnklePitch.a": -0.5697996158919287, "LKneePitch-LAnklePitch.b": -0.13580989002077748,
+}
+
+TEXT = """#WEBOTS_MOTION,V1.0,LHipPitch,LKneePitch,RHipPitch
+00:00:000,Pose1,-0.40000,0.70000,*
+00:00:500,Pose2,*,1.00000,-0.60000
+00:01:000,Pose3,-0.20000,*,*
+"""
+
+
+@pytest.fixture()
+def walk_result(tmp_path):
+    gait = (resources.files("gaitgen.gaits") / "frontal.toml").read_text()
+    path = tmp_path / "best.json"
+    path.write_text(json.dumps({"format": 1, "gait": {"name": "frontal", "toml": gait},
+                                "oscillator": "limit-cycle", "parameters": WALK, "settle_s": 0.5}))
+    return path
+
+
+def test_round_trip_keeps_unchanged_cells(tmp_path):
+    motion = parse_motion(TEXT, "t")
+    assert motion.joints == ("LHipPitch", "LKneePitch", "RHipPitch")
+    assert np.isnan(motion.poses[1, 0]) and np.isnan(motion.poses[0, 2])
+    assert format_motion(motion) == TEXT
+    write_motion(tmp_path / "m.motion", motion)
+    again = read_motion(tmp_path / "m.motion")
+    np.testing.assert_array_equal(again.poses, motion.poses)
+    np.testing.assert_array_equal(again.times, [0.0, 0.5, 1.0])
+
+
+def test_unchanged_means_previous_pose_cyclically():
+    filled = parse_motion(TEXT, "t").filled()
+    # '*' holds the previous pose's value; a leading '*' the value the loop's last defined pose left
+    np.testing.assert_allclose(filled, [[-0.4, 0.7, -0.6], [-0.4, 1.0, -0.6], [-0.2, 1.0, -0.6]])
+
+
+def test_sample_is_linear_and_loops():
+    motion = parse_motion(TEXT, "t")
+    t = np.array([0.25, 0.75, 1.25, 2.0])
+    got = motion.sample(t)
+    np.testing.assert_allclose(got[0], [-0.4, 0.85, -0.6])
+    np.testing.assert_allclose(got[1], [-0.3, 1.0, -0.6])
+    np.testing.assert_allclose(got[2], got[0])  # one loop later
+    np.testing.assert_allclose(got[3], motion.filled()[0])
+
+
+def test_first_pose_after_zero_comes_from_the_last():
+    motion = Motion(("LKneePitch",), np.array([0.2, 1.0]), np.array([[1.0], [0.6]]), ("a", "b"))
+    np.testing.assert_allclose(motion.sample(np.array([0.0, 0.1, 0.2]))[:, 0], [0.6, 0.8, 1.0])
+
+
+@pytest.mark.parametrize("text, line, words", [
+    ("#WEBOTS_MOTION,V2.0,A\n00:00:000,P,1\n", 1, "header"),
+    ("#WEBOTS_MOTION,V1.0,A,A\n00:00:000,P,1,1\n", 1, "twice"),
+    ("#WEBOTS_MOTION,V1.0,A,B\n00:00:000,P,1,2\n00:00:100,P,1\n", 3, "1 angles for 2 joints"),
+    ("#WEBOTS_MOTION,V1.0,A\n00:00:000,P,1\n0:1:5,P,1\n", 3, "mm:ss:mmm"),
+    ("#WEBOTS_MOTION,V1.0,A\n00:00:500,P,1\n00:00:500,P,1\n", 3, "not after"),
+    ("#WEBOTS_MOTION,V1.0,A\n\n00:00:000,P,one\n", 3, "not a number"),
+    ("#WEBOTS_MOTION,V1.0,A\n00:00:000,P,inf\n", 2, "not finite"),
+])
+def test_bad_files_name_the_line(text, line, words):
+    with pytest.raises(UsageError, match=f"line {line}: .*{words}"):
+        parse_motion(text, "bad.motion")
+
+
+def test_header_only_and_empty_files_are_errors():
+    with pytest.raises(UsageError, match="no poses"):
+        parse_motion("#WEBOTS_MOTION,V1.0,A\n", "x")
+    with pytest.raises(UsageError, match="empty"):
+        parse_motion("\n", "x")
+
+
+def test_controller_holds_stand_pose_outside_the_file(robot):
+    config = EpisodeConfig(episode_s=1.0)
+    commands = motion_commands(robot, parse_motion(TEXT, "t"), config, "t")
+    assert commands.shape == (config.ticks(robot), robot.model.nu)
+    others = np.setdiff1d(np.arange(robot.model.nu), robot.joint_ids(["LHipPitch", "LKneePitch", "RHipPitch"]))
+    np.testing.assert_allclose(commands[:, others], np.broadcast_to(robot.stand_ctrl[others], (len(commands), len(others))))
+    knee = robot.joint_ids(["LKneePitch"])[0]
+    assert commands[-1, knee] == pytest.approx(parse_motion(TEXT, "t").sample(np.array([1.49]))[0, 1], abs=1e-9)
+
+
+def test_unknown_joint_is_named(robot):
+    motion = parse_motion("#WEBOTS_MOTION,V1.0,LWristYaw\n00:00:000,P,0\n", "w")
+    with pytest.raises(UsageError, match="LWristYaw"):
+        motion_commands(robot, motion, EpisodeConfig(episode_s=1.0), "w.motion")
+
+
+def test_export_gives_the_gaits_commands(robot, walk_result, tmp_path):
+    result = load_result(walk_result)
+    export = gait_motion(robot, result, periods=3, step_s=0.04)
+    write_motion(tmp_path / "walk.motion", export.motion)
+    motion = read_motion(tmp_path / "walk.motion")
+    assert len(motion.joints) == 22 and motion.duration == pytest.approx(3 * export.period_s, abs=1e-3)
+    assert 0.03 < np.diff(motion.times).mean() < 0.05
+    # the keyframes are the gait's servo commands at their times (to the file's 1e-5 rad)
+    config = EpisodeConfig(episode_s=export.start_s + motion.duration + 1.0, settle_s=0.5)
+    commands = result_commands(robot, result, config)
+    dt = robot.biped.physics.control_period
+    ticks = np.arange(len(commands)) * dt
+    columns = robot.joint_ids([j if j != "RHipYawPitch" else "LHipYawPitch" for j in motion.joints])
+    expected = np.stack([np.interp(export.start_s + motion.times, ticks, commands[:, c]) for c in columns], axis=1)
+    np.testing.assert_allclose(motion.poses, expected, atol=1e-5)
+    # and between keyframes the played motion stays close to the gait (linear interpolation)
+    played = motion.sample(ticks[: int(motion.duration / dt)])
+    cut = np.stack([np.interp(export.start_s + ticks[: len(played)], ticks, commands[:, c]) for c in columns], axis=1)
+    assert np.abs(played - cut).max() < 0.03
+    # whole periods: it loops without a jump
+    assert np.abs(motion.poses[-1] - motion.poses[0]).max() < 0.01
+
+
+def test_exported_motion_walks_like_the_gait(robot, walk_result, tmp_path):
+    result = load_result(walk_result)
+    motion = gait_motion(robot, result, periods=4, step_s=0.04).motion
+    config = EpisodeConfig(episode_s=5.0)
+    with Engine(robot, 1) as engine:
+        traj = engine.simulate(motion_commands(robot, motion, config, "walk")[None], config)
+    metrics = score(traj, np.array([1.0, 0.0]), mujoco.mj_getTotalmass(robot.model))
+    assert not metrics.fell[0] and metrics.speed_mps[0] > 0.12
+
+
+def test_shipped_keyframe_walk_walks_forward_for_30_s(robot):
+    motion = read_motion(resources.files("gaitgen.gaits") / "keyframe-walk.motion")
+    config = EpisodeConfig(episode_s=30.0)
+    with Engine(robot, 1) as engine:
+        traj = engine.simulate(motion_commands(robot, motion, config, "keyframe-walk")[None], config)
+    metrics = score(traj, np.array([1.0, 0.0]), mujoco.mj_getTotalmass(robot.model))
+    assert not metrics.fell[0]
+    assert 0.03 <= metrics.speed_mps[0] <= 0.08
+    assert metrics.drift_m[0] < 0.2 and abs(metrics.heading_change_rad[0]) < 0.3
+
+
+def test_export_command(walk_result, tmp_path, capsys):
+    out = tmp_path / "gait.motion"
+    assert main(["export", str(walk_result), "--motion", str(out), "--periods", "2", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["joints"] == 22 and summary["periods"] == 2 and out.is_file()
+    assert read_motion(out).duration == pytest.approx(summary["duration_s"])
+
+
+@pytest.mark.parametrize("args, words", [
+    (["export", "missing.json", "--motion", "{tmp}/a.motion"], "not found"),
+    (["export", "{result}", "--motion", "{tmp}/a.txt"], "must end in .motion"),
+    (["export", "{result}", "--motion", "{tmp}/no/such/dir/a.motion"], "does not exist"),
+    (["export", "{result}", "--motion", "{tmp}/a.motion", "--periods", "0"], "--periods"),
+])
+def test_export_bad_input_exits_2_with_one_line(args, words, walk_result, tmp_path, capsys):
+    argv = [a.format(tmp=tmp_path, result=walk_result) for a in args]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and words in err
+    assert not list(tmp_path.glob("*.motion"))
