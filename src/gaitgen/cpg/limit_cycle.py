@@ -45,6 +45,7 @@ class LimitCycle:
 
     MIN_ENERGY = 1e-4
     STABLE_STEP = 1.0  # RK4 is stable to 2.79 on the negative real axis; 1 keeps it accurate too
+    MAX_SUBSTEPS = 64  # past this a candidate's state is hopeless: let it overflow and fail, not stall
 
     def __init__(
         self,
@@ -142,7 +143,7 @@ class LimitCycle:
         if 3.0 * pull_ratio.max() * dt <= self.STABLE_STEP:  # the usual case, checked cheaply
             return None
         stiffness = 3.0 * pull_ratio.max(axis=1) - self._pull
-        return np.maximum(1.0, np.ceil(stiffness * dt / self.STABLE_STEP))
+        return np.clip(np.ceil(stiffness * dt / self.STABLE_STEP), 1.0, self.MAX_SUBSTEPS)
 
     def _rk4(self, z: np.ndarray, h: float | np.ndarray, drive: np.ndarray | None) -> np.ndarray:
         half = 0.5 * h

@@ -99,8 +99,13 @@ def evolve(config: RunConfig, out: Path, resume: bool = False,
     codec = gait.codec(config.oscillator)
     population = config.population or 2 * len(codec.genes)
     resolved = dataclasses.replace(config, population=population)
-    state = _start(resolved, gait, out, resume)
     episode = EpisodeConfig(episode_s=config.episode_s, settle_s=config.settle_s)
+    evaluator = make_evaluator(resolved, gait, episode)  # first: a bad backend or address writes nothing
+    try:
+        state = _start(resolved, gait, out, resume)
+    except BaseException:
+        evaluator.close()
+        raise
     validation = dataclasses.replace(episode, episode_s=config.validate_s)
     optimizer = make_optimizer(config.optimizer, len(codec.genes), population, config.seed)
     if state["optimizer"] is not None:
@@ -109,7 +114,6 @@ def evolve(config: RunConfig, out: Path, resume: bool = False,
     archive: list[dict[str, Any]] = state["archive"]
     evaluations = int(state["evaluations"])
     clock = time.perf_counter() - float(state["wall_s"])
-    evaluator = make_evaluator(resolved, gait, episode)
     try:
         for generation in range(int(state["generation"]), config.generations):
             started = time.perf_counter()

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
-_MODULES = ("oscillator", "coupling", "arm_sync")
+_MODULES = ("oscillator", "coupling", "arm_sync", "sprint", "oscillator_selection", "frontal_study")
 
 
 @dataclass(frozen=True)

@@ -81,6 +81,7 @@ class Gait:
     offset_ranges: dict[str, tuple[float, float]]
     offset_follows: dict[str, tuple[str, float]]
     source: str
+    heading_weight: float = 0.0  # fitness penalty per radian of heading change, m/rad ([fitness] table)
 
     @property
     def joints(self) -> tuple[str, ...]:
@@ -258,6 +259,7 @@ def _parse(data: dict[str, Any], source: str) -> Gait:
             j: (str(rule[0]), float(rule[1])) for j, rule in genes.get("offset_follows", {}).items()
         },
         source=source,
+        heading_weight=float(data.get("fitness", {}).get("heading_weight", 0.0)),
     )
 
 
@@ -266,6 +268,8 @@ def _validate(gait: Gait, label: str, joint_names: tuple[str, ...] | None) -> No
         raise UsageError(f"gait {label}: target must be a non-zero [x, y] direction")
     if gait.alpha <= 0:
         raise UsageError(f"gait {label}: network.alpha must be > 0")
+    if not gait.heading_weight >= 0:
+        raise UsageError(f"gait {label}: fitness.heading_weight must be >= 0")
     if gait.tau_range[0] <= 0:
         raise UsageError(f"gait {label}: genes.tau must be > 0")
     try:

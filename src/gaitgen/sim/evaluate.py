@@ -36,7 +36,8 @@ class Evaluator:
         return traj
 
     def score(self, traj: Trajectories) -> Metrics:
-        return score(traj, self.gait.target_direction, mujoco.mj_getTotalmass(self.robot.model))
+        return score(traj, self.gait.target_direction, mujoco.mj_getTotalmass(self.robot.model),
+                     heading_weight=self.gait.heading_weight)
 
     def __call__(self, genes: np.ndarray, config: EpisodeConfig | None = None) -> Metrics:
         return self.score(self.trajectories(genes, config))

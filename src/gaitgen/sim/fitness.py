@@ -48,11 +48,15 @@ class Metrics:
         return out
 
 
-def score(traj: Trajectories, target: np.ndarray, mass_kg: float, gravity: float = 9.81) -> Metrics:
-    """F = (d_target - 0.5 |d_side|) * t_standing / T, with d measured at the end or at the fall.
+def score(traj: Trajectories, target: np.ndarray, mass_kg: float, gravity: float = 9.81,
+          heading_weight: float = 0.0) -> Metrics:
+    """F = (d_target - 0.5 |d_side| - w |turn|) * t_standing / T, with d measured at the end or at the fall.
 
     Displacements are of the torso on the floor from the reset pose; T and t_standing count
-    the episode after the settle period. A failed simulation scores FAILED_FITNESS.
+    the episode after the settle period; turn is the torso's heading change (rad) and w the
+    gait's `heading_weight` (m/rad, default 0: the thesis' fitness). Sideways gaits drift in
+    heading (DESIGN.md section 11), which a 10 s episode barely sees in d_side but a 30 s walk does.
+    A failed simulation scores FAILED_FITNESS.
     """
     population, steps, _ = traj.torso.shape
     dt = traj.timestep
@@ -69,7 +73,8 @@ def score(traj: Trajectories, target: np.ndarray, mass_kg: float, gravity: float
     d_side = displacement @ side
     standing = np.clip((last + 1 - traj.settle_steps) * dt, 0.0, episode)
     standing = np.where(fell, standing, episode)
-    fitness = (d_target - 0.5 * np.abs(d_side)) * standing / episode
+    turn = np.angle(np.exp(1j * (heading(final[:, 3:7]) - heading(start[3:7]))))
+    fitness = (d_target - 0.5 * np.abs(d_side) - heading_weight * np.abs(turn)) * standing / episode
     failed = np.array([f is not None for f in traj.failure])
     fitness = np.where(failed, FAILED_FITNESS, fitness)
 
@@ -81,7 +86,6 @@ def score(traj: Trajectories, target: np.ndarray, mass_kg: float, gravity: float
     oscillation = np.sqrt(np.nansum((height - mean_height[:, None]) ** 2, axis=1) / np.maximum(counted, 1))
     energy = (traj.power * in_episode).sum(axis=1) * dt
     travelled = np.linalg.norm(displacement, axis=1)
-    turn = np.angle(np.exp(1j * (heading(final[:, 3:7]) - heading(start[3:7]))))
     return Metrics(
         fitness=fitness,
         speed_mps=np.where(standing > 0, d_target / np.maximum(standing, dt), 0.0),

@@ -42,9 +42,8 @@ def load_result(path: Path) -> Result:
     if not isinstance(gait_field, dict) or "toml" not in gait_field:
         raise UsageError(f"result file {path}: field 'gait' must hold the gait's TOML text")
     gait = parse_gait(gait_field["toml"], f"{gait_field.get('name', '?')} (in {path})", robot.joint_names)
-    codec = gait.codec(data["oscillator"])
     try:
-        genes = codec.encode(data["parameters"])
+        genes = gait.codec(data["oscillator"]).encode(data["parameters"])
     except UsageError as error:
         raise UsageError(f"result file {path}: {error}") from None
     return Result(path, data, gait, data["oscillator"], genes)

@@ -1,0 +1,195 @@
+"""Thesis Fig. 3.3 / Tables 3.2, 3.3: which oscillator model evolves the better frontal walk?
+
+GA runs of the frontal gait with the limit-cycle, sinusoidal and Fourier oscillators. All models
+get the same budget: the same population (default 2 x the limit cycle's genes, the thesis' rule
+for its own oscillator) and generations, and run k of every model uses seed + k. Each run is an
+ordinary `evolve` run in OUT/runs/MODEL/runK, so a killed experiment picks each run up from its
+checkpoint. The final fitness of a run is the best 10 s fitness it found (with the GA's elitism,
+the last generation's best); the models are compared pairwise on it with a two-sided
+Mann-Whitney U test, which assumes nothing about the fitness distribution.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import dataclasses
+import itertools
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gaitgen.errors import UsageError
+from gaitgen.experiments import Experiment
+
+GAIT = "frontal"
+MODELS = ("limit-cycle", "sine", "fourier")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--runs", type=int, default=10, help="GA runs per oscillator model (default 10)")
+    parser.add_argument("--generations", type=int, default=30, help="generations per run (default 30)")
+    parser.add_argument("--population", type=int, help="population of every model (default 2 x the limit cycle's genes)")
+    parser.add_argument("--episode", type=float, default=10.0, help="episode length, s (default 10)")
+    parser.add_argument("--validate", type=float, default=30.0, help="validation episode of each run's best, s (default 30)")
+    parser.add_argument("--optimizer", default="ga", help="ga (the thesis') or cma (default ga)")
+    parser.add_argument("--seed", type=int, default=0, help="run k of each model uses seed + k (default 0)")
+    parser.add_argument("--workers", type=int, default=None, help="simulation threads (default: all cores)")
+
+
+def run(args: argparse.Namespace, out_dir: Path) -> dict[str, Any]:
+    if args.runs < 2:
+        raise UsageError(f"--runs must be >= 2 (the rank test needs two samples), got {args.runs}")
+    population = args.population or 2 * _genes("limit-cycle")
+    results = {
+        model: run_all(args, out_dir / "runs" / model, GAIT, model, population, label=f"{model} ")
+        for model in MODELS
+    }
+    histories = {model: history_arrays(runs) for model, runs in results.items()}
+    final = {model: history["best"].max(axis=1) for model, history in histories.items()}
+    tests = _rank_tests(final)
+    stats = {model: _stats(values) for model, values in final.items()}
+    _write_runs(out_dir / "runs.csv", results, final)
+    _write_table(out_dir / "final_fitness.csv", stats, tests)
+    _write_generations(out_dir / "generations.csv", histories)
+    _plot(out_dir / "oscillator_selection.png", histories, population, args)
+    return {
+        "gait": GAIT,
+        "runs": args.runs,
+        "generations": args.generations,
+        "population": population,
+        "evaluations_per_run": {model: int(runs[0]["evaluations"]) for model, runs in results.items()},
+        "final_fitness": stats,
+        "validated_speed_mps": {
+            model: float(np.mean([r["validation_speed_mps"] for r in runs])) for model, runs in results.items()
+        },
+        "mann_whitney": tests,
+    }
+
+
+def run_all(args: argparse.Namespace, root: Path, gait: str, model: str, population: int | None,
+            label: str = "") -> list[dict[str, Any]]:
+    """`args.runs` evolve runs in root/runK (seed + k), each resumed from its checkpoint if it has one.
+
+    Also used by the frontal study. Returns the runs' summaries (as `gaitgen evolve --json`).
+    """
+    from gaitgen.evolve.run import RunConfig, evolve
+
+    base = RunConfig(gait=gait, optimizer=args.optimizer, oscillator=model, population=population,
+                     generations=args.generations, episode_s=args.episode, validate_s=args.validate)
+    if args.workers is not None:
+        base = dataclasses.replace(base, workers=args.workers)
+    summaries = []
+    for k in range(args.runs):
+        out = root / f"run{k}"
+        summary = evolve(dataclasses.replace(base, seed=args.seed + k), out, resume=(out / "checkpoint").exists())
+        print(f"{label}run {k + 1}/{args.runs}: best {summary['best_fitness']:.3f}, validated "
+              f"{summary['validation_speed_mps']:.3f} m/s, {summary['wall_s']:.0f} s", file=sys.stderr)
+        summaries.append(summary)
+    return summaries
+
+
+def history_arrays(summaries: list[dict[str, Any]]) -> dict[str, np.ndarray]:
+    """best, mean and evaluations per generation of each run, (runs, generations), from history.csv."""
+    columns: dict[str, list[list[float]]] = {"best": [], "mean": [], "evaluations": []}
+    for summary in summaries:
+        with (Path(summary["out"]) / "history.csv").open() as file:
+            rows = list(csv.DictReader(file))
+        for name, values in columns.items():
+            values.append([float(row[name]) for row in rows])
+    return {name: np.array(values) for name, values in columns.items()}
+
+
+def _genes(model: str) -> int:
+    from gaitgen.gaits import load_gait
+
+    return len(load_gait(GAIT).codec(model).genes)
+
+
+def _stats(values: np.ndarray) -> dict[str, float]:
+    return {
+        "mean": float(values.mean()),
+        "std": float(values.std(ddof=1)),
+        "median": float(np.median(values)),
+        "min": float(values.min()),
+        "max": float(values.max()),
+    }
+
+
+def _rank_tests(final: dict[str, np.ndarray]) -> dict[str, dict[str, float]]:
+    from scipy.stats import mannwhitneyu
+
+    tests = {}
+    for first, second in itertools.combinations(final, 2):
+        test = mannwhitneyu(final[first], final[second], alternative="two-sided")
+        tests[f"{first} vs {second}"] = {"U": float(test.statistic), "p": float(test.pvalue)}
+    return tests
+
+
+def _write_runs(path: Path, results: dict[str, list[dict[str, Any]]], final: dict[str, np.ndarray]) -> None:
+    with path.open("w", newline="") as file:
+        writer = csv.writer(file)
+        writer.writerow(["oscillator", "run", "final_fitness", "validated_fitness", "validated_speed_mps",
+                         "validated_fell", "evaluations", "wall_s"])
+        for model, runs in results.items():
+            for k, (summary, fitness) in enumerate(zip(runs, final[model])):
+                writer.writerow([model, k, f"{fitness:.6g}", f"{summary['best_validated_fitness']:.6g}",
+                                 f"{summary['validation_speed_mps']:.6g}", summary["validation_fell"],
+                                 summary["evaluations"], f"{summary['wall_s']:.1f}"])
+
+
+def _write_table(path: Path, stats: dict[str, dict[str, float]], tests: dict[str, dict[str, float]]) -> None:
+    """Tables 3.2/3.3: final fitness per model, then the rank tests."""
+    with path.open("w", newline="") as file:
+        writer = csv.writer(file)
+        writer.writerow(["oscillator", *next(iter(stats.values()))])
+        writer.writerows([model, *(f"{v:.6g}" for v in row.values())] for model, row in stats.items())
+        writer.writerow([])
+        writer.writerow(["comparison", "U", "p"])
+        writer.writerows([pair, f"{test['U']:g}", f"{test['p']:.4g}"] for pair, test in tests.items())
+
+
+def _write_generations(path: Path, histories: dict[str, dict[str, np.ndarray]]) -> None:
+    with path.open("w", newline="") as file:
+        writer = csv.writer(file)
+        writer.writerow(["oscillator", "generation", "evaluations", "best_mean", "best_std", "mean_mean", "mean_std"])
+        for model, history in histories.items():
+            for g in range(history["best"].shape[1]):
+                best, mean = history["best"][:, g], history["mean"][:, g]
+                writer.writerow([model, g, int(history["evaluations"][0, g]), f"{best.mean():.6g}",
+                                 f"{best.std(ddof=1):.6g}", f"{mean.mean():.6g}", f"{mean.std(ddof=1):.6g}"])
+
+
+def _plot(path: Path, histories: dict[str, dict[str, np.ndarray]], population: int, args: argparse.Namespace) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5), sharey=True)
+    for ax, column, title in zip(axes, ("best", "mean"), ("best fitness of the generation", "mean fitness")):
+        for model, history in histories.items():
+            values = history[column]
+            generations = np.arange(values.shape[1])
+            centre, spread = values.mean(axis=0), values.std(axis=0, ddof=1)
+            (line,) = ax.plot(generations, centre, lw=1.6, label=model)
+            ax.fill_between(generations, centre - spread, centre + spread, color=line.get_color(), alpha=0.2)
+        ax.set(xlabel="generation", title=f"{title}: mean over {args.runs} runs ± 1 std")
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel(f"fitness (m, {args.episode:g} s episode)")
+    axes[0].legend()
+    fig.suptitle(f"oscillator selection, {GAIT} gait: {args.optimizer}, population {population}, "
+                 f"{args.generations} generations")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+EXPERIMENT = Experiment(
+    name="oscillator-selection",
+    help="GA runs of the frontal gait with limit-cycle, sine and Fourier oscillators, same budget (thesis Fig. 3.3)",
+    run=run,
+    add_arguments=add_arguments,
+)

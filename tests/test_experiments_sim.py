@@ -1,0 +1,208 @@
+"""The simulated experiments (arm-sync, sprint, oscillator-selection, frontal) and the lateral gaits,
+through the CLI with tiny budgets: population 8, 2 generations, 2 s episodes."""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import json
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gaitgen.cli import main
+from gaitgen.cpg import phase_difference, trajectory
+from gaitgen.gaits import load_gait
+
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+TINY = ["--runs", "2", "--generations", "2", "--population", "8", "--episode", "2", "--validate", "2"]
+
+
+def _run(capsys: pytest.CaptureFixture[str], *argv: str) -> dict:
+    assert main([*argv, "--json"]) == 0
+    return json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+
+
+def _assert_png(path: Path, min_bytes: int = 20_000) -> None:
+    assert path.read_bytes()[:8] == PNG_MAGIC
+    assert path.stat().st_size > min_bytes  # a real figure, not an empty canvas
+
+
+def _rows(path: Path) -> list[dict[str, str]]:
+    with path.open() as file:
+        return list(csv.DictReader(file))
+
+
+@pytest.fixture(scope="module")
+def frontal(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict]:
+    """The frontal study with a tiny budget (its directory and summary); its runs feed the sprint."""
+    out = tmp_path_factory.mktemp("frontal")
+    printed = io.StringIO()
+    with contextlib.redirect_stdout(printed):
+        assert main(["experiment", "frontal", *TINY, "--seconds", "3", "--out", str(out), "--json"]) == 0
+    return out, json.loads(printed.getvalue())
+
+
+def test_arm_sync_locks_the_simulated_shoulders_at_0_and_pi(tmp_path: Path, capsys) -> None:
+    summary = _run(capsys, "experiment", "arm-sync", "--seconds", "12", "--out", str(tmp_path))
+    assert abs(summary["in_phase_rad"]) < 0.1
+    assert abs(summary["anti_phase_rad"] - np.pi) < 0.1
+    assert 0.8 < summary["amplitude_ratio"] < 1.2  # the servos follow the swing
+    _assert_png(tmp_path / "arm_sync.png")
+    rows = _rows(tmp_path / "arm_sync.csv")
+    assert len(rows) == 1200
+    assert {"t_s", "in_phase_LShoulderPitch_angle", "anti_phase_RShoulderPitch_cpg"} <= rows[0].keys()
+
+
+def test_frontal_study_writes_its_figures_and_table(frontal) -> None:
+    out, summary = frontal
+    assert {"best_run", "best_validated_speed_mps", "parameters", "tracking_rms_rad", "final_fitness_mean"} <= summary.keys()
+    assert set(summary["tracking_rms_rad"]) == {"LHipPitch", "LKneePitch", "LAnklePitch", "RHipPitch", "RKneePitch",
+                                                "RAnklePitch"}
+    for name in ("fitness.png", "joints.png", "parameters.png"):
+        _assert_png(out / name)
+    _assert_png(out / "filmstrip.png", 50_000)
+    parameters = _rows(out / "parameters.csv")
+    assert parameters[0]["name"] == "tau" and "LHipPitch-LKneePitch.b" in {row["name"] for row in parameters}
+    assert float(parameters[0]["value"]) == pytest.approx(summary["parameters"]["tau"], rel=1e-5)
+    joints = _rows(out / "joints.csv")
+    assert {"LKneePitch_command", "RAnklePitch_angle"} <= joints[0].keys()
+    assert len(_rows(out / "fitness.csv")) == 2
+    assert sorted(p.name for p in (out / "runs").iterdir()) == ["run0", "run1"]
+
+
+def test_frontal_study_resumes_its_finished_runs(frontal, capsys) -> None:
+    out, summary = frontal
+    again = _run(capsys, "experiment", "frontal", *TINY, "--seconds", "3", "--out", str(out))
+    assert again["best_validated_fitness"] == summary["best_validated_fitness"]
+    assert again["parameters"] == summary["parameters"]
+
+
+def test_sprint_keeps_the_limit_cycle_continuous_and_compares_a_sinusoid(frontal, tmp_path: Path, capsys) -> None:
+    out, _ = frontal
+    result = out / "runs" / "run0" / "best.json"
+    summary = _run(capsys, "experiment", "sprint", str(result), "--steps", "2", "--hold", "5", "--out", str(tmp_path))
+    assert {"own_speed_mps", "sprint_speed_mps", "sprint_frequency_hz", "lanes"} <= summary.keys()
+    lanes = summary["lanes"]
+    assert list(lanes) == ["limit-cycle", "sine", "sine t/tau"]
+    for lane in lanes.values():
+        assert len(lane["changes"]) == 2
+        assert lane["changes"][1]["frequency_hz"] > lane["changes"][0]["frequency_hz"]
+    # a change of tau bends the limit cycle's output: no step bigger than those of the second before
+    assert lanes["limit-cycle"]["max_jump_ratio"] < 1.5
+    assert lanes["sine"]["max_jump_ratio"] < 1.5
+    _assert_png(tmp_path / "sprint.png")
+    rows = _rows(tmp_path / "sprint.csv")
+    assert len(rows) == 50 + 3 * 500
+    assert {"limit_cycle_speed_mps", "sine_t_over_tau_frequency_hz"} <= rows[0].keys()
+
+
+def test_limit_cycle_output_stays_continuous_through_a_sprint_schedule() -> None:
+    from gaitgen.experiments.sprint import _live_targets, _switched_targets
+
+    gait = load_gait("frontal")
+    codec = gait.codec("limit-cycle")
+    genes = np.full((1, len(codec.genes)), 0.5)
+    make = lambda: gait.oscillator("limit-cycle", codec.decode(genes))
+    segment = np.repeat(np.arange(4), 300)
+    taus = 0.08 * 0.8 ** np.arange(4)
+    live = np.abs(np.diff(_live_targets(make(), taus, segment, 0.01), axis=0)).max(axis=1)
+    for change in (300, 600, 900):
+        assert live[change - 1] <= 1.2 * live[change - 100 : change - 1].max()
+    sine_make = lambda: gait.oscillator("sine", gait.codec("sine").decode(np.full((1, 9), 0.5)))
+    switched = np.abs(np.diff(_switched_targets(sine_make, taus, segment, 0.01), axis=0)).max(axis=1)
+    assert max(switched[c - 1] / switched[c - 100 : c - 1].max() for c in (300, 600, 900)) > 2  # t / tau jumps
+
+
+def test_oscillator_selection_compares_the_three_models(tmp_path: Path, capsys) -> None:
+    summary = _run(capsys, "experiment", "oscillator-selection", *TINY, "--out", str(tmp_path))
+    assert set(summary["final_fitness"]) == {"limit-cycle", "sine", "fourier"}
+    assert set(summary["evaluations_per_run"].values()) == {2 * 9}  # the same budget for every model
+    assert set(summary["mann_whitney"]) == {"limit-cycle vs sine", "limit-cycle vs fourier", "sine vs fourier"}
+    assert all(0 <= test["p"] <= 1 for test in summary["mann_whitney"].values())
+    _assert_png(tmp_path / "oscillator_selection.png")
+    assert len(_rows(tmp_path / "runs.csv")) == 6
+    assert (tmp_path / "final_fitness.csv").read_text().startswith("oscillator,mean,std,median,min,max\n")
+    generations = _rows(tmp_path / "generations.csv")
+    assert len(generations) == 3 * 2 and {"best_mean", "mean_std"} <= generations[0].keys()
+
+
+def test_oscillator_selection_needs_two_runs(tmp_path: Path, capsys) -> None:
+    assert main(["experiment", "oscillator-selection", "--runs", "1", "--out", str(tmp_path)]) == 2
+    assert "--runs" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name, direction", [("lateral-left", 1.0), ("lateral-right", -1.0)])
+def test_lateral_gaits_load_and_random_genes_rarely_fall(robot, name: str, direction: float) -> None:
+    from gaitgen.sim.episode import EpisodeConfig
+    from gaitgen.sim.evaluate import Evaluator
+
+    gait = load_gait(name, robot.joint_names)
+    assert gait.joints == ("LHipRoll", "LAnkleRoll", "RHipRoll", "RAnkleRoll")
+    assert tuple(gait.target_direction) == (0.0, direction)
+    evaluator = Evaluator(robot, gait, "limit-cycle", EpisodeConfig(episode_s=3.0), workers=2)
+    try:
+        metrics = evaluator(np.random.default_rng(1).random((16, len(evaluator.codec.genes))))
+    finally:
+        evaluator.close()
+    assert metrics.fell.mean() <= 0.25
+    assert all(f is None for f in metrics.failure)
+
+
+@pytest.mark.parametrize("name, lag", [("lateral-left", np.pi / 4), ("lateral-right", -np.pi / 4)])
+def test_lateral_cross_coupling_locks_the_legs_at_the_mirror_phase(name: str, lag: float) -> None:
+    """The right leg does, sign flipped, what the left does, `mirror_phase` ahead: the fixed cross
+    weights must lock the limit cycles there whatever the in-leg genes are."""
+    gait = load_gait(name)
+    assert gait.mirror and gait.mirror_phase == pytest.approx(lag)
+    codec = gait.codec("limit-cycle")
+    x = trajectory(gait.oscillator("limit-cycle", codec.decode(np.random.default_rng(2).random((4, len(codec.genes))))),
+                   2000, 0.01)[:, -600:]
+    for candidate in x:
+        for left, right in ((0, 2), (1, 3)):  # hip roll, ankle roll
+            assert phase_difference(-candidate[:, right], candidate[:, left], 0.01) == pytest.approx(lag, abs=0.02)
+
+
+def test_heading_weight_is_read_and_checked(tmp_path: Path) -> None:
+    from gaitgen.errors import UsageError
+
+    assert load_gait("frontal").heading_weight == 0.0
+    text = (resources.files("gaitgen.gaits") / "lateral-left.toml").read_text()
+    assert load_gait("lateral-left").heading_weight > 0
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text.replace("heading_weight = ", "heading_weight = -"))
+    with pytest.raises(UsageError, match="heading_weight"):
+        load_gait(str(bad))
+
+
+def test_tiny_lateral_evolve_writes_a_replayable_result(tmp_path: Path, capsys) -> None:
+    out = tmp_path / "run"
+    summary = _run(capsys, "evolve", "lateral-left", "--generations", "2", "--population", "8", "--episode", "2",
+                   "--validate", "2", "--out", str(out))
+    assert summary["generations"] == 2
+    best = json.loads((out / "best.json").read_text())
+    assert best["gait"]["name"] == "lateral-left" and "LHipRoll-LAnkleRoll.b" in best["parameters"]
+    replay = _run(capsys, "replay", str(out / "best.json"), "--seconds", "2")
+    assert replay["fitness"] == pytest.approx(best["validation"]["fitness"])
+
+
+def test_heading_weight_penalises_a_turn_only_when_asked() -> None:
+    from gaitgen.sim.engine import Trajectories
+    from gaitgen.sim.fitness import score
+
+    dt, steps, settle = 0.01, 1100, 100
+    moving = np.clip((np.arange(steps) + 1 - settle) * dt, 0, None)
+    yaw = 0.03 * moving  # 0.3 rad over the 10 s episode, walking 0.1 m/s along +y
+    torso = np.zeros((1, steps, 7))
+    torso[0, :, 1], torso[0, :, 2] = 0.1 * moving, 0.3
+    torso[0, :, 3], torso[0, :, 6] = np.cos(yaw / 2), np.sin(yaw / 2)
+    traj = Trajectories(torso, np.ones((1, steps)), np.array([-1]), [None], dt, settle,
+                        start=np.array([0, 0, 0.3, 1, 0, 0, 0.0]))
+    plain = score(traj, np.array([0.0, 1.0]), mass_kg=5.0)
+    weighted = score(traj, np.array([0.0, 1.0]), mass_kg=5.0, heading_weight=0.5)
+    assert plain.fitness[0] == pytest.approx(1.0, rel=1e-3)
+    assert weighted.fitness[0] == pytest.approx(1.0 - 0.5 * 0.3, rel=1e-3)
+    assert weighted.heading_change_rad[0] == pytest.approx(0.3, abs=1e-3)
