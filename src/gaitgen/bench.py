@@ -52,22 +52,20 @@ def physics(robot: RobotModel, batch: int = 32, seconds: float = 5.0) -> dict:
     }
 
 
-def _best_rate(run, work: int, repeats: int) -> float:
-    best = 0.0
-    for _ in range(repeats):
-        start = time.perf_counter()
-        run()
-        best = max(best, work / (time.perf_counter() - start))
-    return best
+def _rate(run, work: int) -> float:
+    start = time.perf_counter()
+    run()
+    return work / (time.perf_counter() - start)
 
 
-def engine(robot: RobotModel, batch: int = 32, seconds: float = 10.0, repeats: int = 3) -> dict:
+def engine(robot: RobotModel, batch: int = 32, seconds: float = 10.0, rounds: int = 7) -> dict:
     """The engine (chunked rollout, fall checks, scoring) against one plain `mujoco.rollout` call.
 
-    Same model, episode, threads and constant controls (the stand pose), in this process, so
-    the ratio is the engine's overhead and does not depend on the machine's speed.
+    Same model, episode, threads and constant controls (the stand pose), in this process.
+    The two alternate, round after round, and each figure is the median over the rounds, so a
+    noisy neighbour slows both alike and the ratio measures the engine's own overhead.
     """
-    from gaitgen.sim.engine import Engine
+    from gaitgen.sim.engine import Engine, initial_states
     from gaitgen.sim.episode import EpisodeConfig
     from gaitgen.sim.fitness import score
 
@@ -75,19 +73,36 @@ def engine(robot: RobotModel, batch: int = 32, seconds: float = 10.0, repeats: i
     ticks = config.ticks(robot)
     steps = ticks * robot.control_substeps
     commands = np.broadcast_to(robot.stand_ctrl, (batch, ticks, robot.model.nu)).copy()
+    control = np.repeat(commands, robot.control_substeps, axis=1)
+    state0 = initial_states(robot, batch)
     mass = mujoco.mj_getTotalmass(robot.model)
     target = np.array([1.0, 0.0])
-    out: dict = {"batch": batch, "episode_s": seconds + config.settle_s, "steps_per_episode": steps}
-    for workers in (1, 2):
-        with Engine(robot, workers) as eng:
-            rate = _best_rate(lambda: score(eng.simulate(commands, config), target, mass), batch * steps, repeats)
-        out[f"engine_steps_per_s_{workers}"] = rate
-        out[f"rollout_steps_per_s_{workers}"] = rollout_steps_per_s(robot, workers, batch, steps, repeats)
+    out: dict = {"batch": batch, "episode_s": seconds + config.settle_s, "steps_per_episode": steps, "rounds": rounds}
+    work = batch * steps
+    rates: dict[str, list[float]] = {f"{kind}_{w}": [] for kind in ("engine", "rollout") for w in (1, 2)}
+    engines = {w: Engine(robot, w) for w in (1, 2)}
+    pools = {w: rollout.Rollout(nthread=w) for w in (1, 2)}
+    datas = {w: [mujoco.MjData(robot.model) for _ in range(w)] for w in (1, 2)}
+    try:
+        for _ in range(rounds):  # all four in every round, so drifts in machine speed cancel
+            for w in (1, 2):
+                rates[f"rollout_{w}"].append(
+                    _rate(lambda: pools[w].rollout(robot.model, datas[w], state0, control, nstep=steps), work))
+                rates[f"engine_{w}"].append(_rate(lambda: score(engines[w].simulate(commands, config), target, mass), work))
+    finally:
+        for w in (1, 2):
+            engines[w].close()
+            pools[w].close()
+    series = {k: np.array(v) for k, v in rates.items()}
+    for w in (1, 2):
+        out[f"engine_steps_per_s_{w}"] = float(np.median(series[f"engine_{w}"]))
+        out[f"rollout_steps_per_s_{w}"] = float(np.median(series[f"rollout_{w}"]))
+        out[f"ratio_{w}"] = float(np.median(series[f"engine_{w}"] / series[f"rollout_{w}"]))
+    out["scaling_2_over_1"] = float(np.median(series["engine_2"] / series["engine_1"]))
+    out["rollout_scaling_2_over_1"] = float(np.median(series["rollout_2"] / series["rollout_1"]))
     out["engine_steps_per_s"] = out["engine_steps_per_s_2"]
     out["rollout_steps_per_s"] = out["rollout_steps_per_s_2"]
-    out["ratio"] = out["engine_steps_per_s_2"] / out["rollout_steps_per_s_2"]
-    out["ratio_1"] = out["engine_steps_per_s_1"] / out["rollout_steps_per_s_1"]
-    out["scaling_2_over_1"] = out["engine_steps_per_s_2"] / out["engine_steps_per_s_1"]
+    out["ratio"] = out["ratio_2"]
     out["peak_rss_mb_population_100"] = peak_memory_mb(robot, population=100, seconds=seconds)
     return out
 
