@@ -11,18 +11,14 @@ from mujoco import rollout
 from gaitgen.robots import RobotModel
 
 
-def initial_states(robot: RobotModel, count: int) -> np.ndarray:
-    """The stand keyframe as a full physics state, repeated `count` times."""
-    data = robot.new_data()
-    size = mujoco.mj_stateSize(robot.model, mujoco.mjtState.mjSTATE_FULLPHYSICS)
-    state = np.empty(size)
-    mujoco.mj_getState(robot.model, data, state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
-    return np.tile(state, (count, 1))
-
-
 def rollout_steps_per_s(robot: RobotModel, threads: int, batch: int, steps: int, repeats: int = 3) -> float:
-    """Plain `mujoco.rollout` of the standing robot with constant controls: steps per second."""
-    model = robot.model
+    """Plain `mujoco.rollout` of the standing robot with constant controls: steps per second.
+
+    On the model the engine runs (sensors off: evaluation reads the state, not the sensors).
+    """
+    from gaitgen.sim.engine import initial_states
+
+    model = robot.blind_model
     datas = [mujoco.MjData(model) for _ in range(threads)]
     state0 = initial_states(robot, batch)
     control = np.broadcast_to(robot.stand_ctrl, (batch, steps, model.nu)).copy()
@@ -82,12 +78,12 @@ def engine(robot: RobotModel, batch: int = 32, seconds: float = 10.0, rounds: in
     rates: dict[str, list[float]] = {f"{kind}_{w}": [] for kind in ("engine", "rollout") for w in (1, 2)}
     engines = {w: Engine(robot, w) for w in (1, 2)}
     pools = {w: rollout.Rollout(nthread=w) for w in (1, 2)}
-    datas = {w: [mujoco.MjData(robot.model) for _ in range(w)] for w in (1, 2)}
+    datas = {w: [mujoco.MjData(robot.blind_model) for _ in range(w)] for w in (1, 2)}
     try:
         for _ in range(rounds):  # all four in every round, so drifts in machine speed cancel
             for w in (1, 2):
                 rates[f"rollout_{w}"].append(
-                    _rate(lambda: pools[w].rollout(robot.model, datas[w], state0, control, nstep=steps), work))
+                    _rate(lambda: pools[w].rollout(robot.blind_model, datas[w], state0, control, nstep=steps), work))
                 rates[f"engine_{w}"].append(_rate(lambda: score(engines[w].simulate(commands, config), target, mass), work))
     finally:
         for w in (1, 2):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -18,6 +19,17 @@ class RobotModel:
     biped: Biped
     spec: mujoco.MjSpec
     model: mujoco.MjModel
+
+    @cached_property
+    def blind_model(self) -> mujoco.MjModel:
+        """The same physics with sensors switched off, for batch evaluation.
+
+        The engine reads the state, never the sensors; computing them (the accelerometer and
+        touch sensors need an extra dynamics pass each step) took a third of the step time.
+        """
+        blind = copy.deepcopy(self.model)
+        blind.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+        return blind
 
     @property
     def joint_names(self) -> tuple[str, ...]:

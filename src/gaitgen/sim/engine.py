@@ -74,7 +74,8 @@ class Engine:
             raise ValueError(f"workers must be >= 1, got {workers}")
         self.robot = robot
         self.workers = workers
-        self._datas = [mujoco.MjData(robot.model) for _ in range(workers)]
+        self.model = robot.blind_model
+        self._datas = [mujoco.MjData(self.model) for _ in range(workers)]
         self._pool = rollout.Rollout(nthread=workers)
 
     def close(self) -> None:
@@ -87,7 +88,7 @@ class Engine:
         self.close()
 
     def simulate(self, commands: np.ndarray, config: EpisodeConfig, keep_qpos: bool = False) -> Trajectories:
-        robot, model = self.robot, self.robot.model
+        robot, model = self.robot, self.model
         sub = robot.control_substeps
         population, ticks, _ = commands.shape
         steps = ticks * sub
