@@ -12,6 +12,8 @@ On an open-loop gait it gives exactly the numbers of the batched path (a test sh
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from collections.abc import Iterator
+from concurrent.futures import ThreadPoolExecutor
 from typing import Callable
 
 import mujoco
@@ -55,15 +57,32 @@ def initial_states(robot: RobotModel, count: int) -> np.ndarray:
     return np.tile(state, (count, 1))
 
 
+def command_chunks(robot: RobotModel, joint_ids: np.ndarray, oscillator, config: EpisodeConfig) -> Iterator[np.ndarray]:
+    """Servo commands chunk by chunk, (population, chunk ticks, nu) each, computed when asked.
+
+    The engine asks for chunk k + 1 while the physics of chunk k runs on its threads, so the
+    CPG integration (Python-level, one numpy call a tick) costs no wall time of its own.
+    """
+    ticks = config.ticks(robot)
+    per_chunk = config.chunk_steps(robot) // robot.control_substeps
+    dt = robot.biped.physics.control_period
+    shaper = CommandShaper(robot, joint_ids, oscillator.shape[0], config.settle_s)
+    for t0 in range(0, ticks, per_chunk):
+        cpg = trajectory(oscillator, min(per_chunk, ticks - t0), dt)
+        commands = np.empty((cpg.shape[0], cpg.shape[1], robot.model.nu))
+        for k in range(cpg.shape[1]):
+            commands[:, k] = shaper(t0 + k, cpg[:, k])
+        yield commands
+
+
 def open_loop_commands(robot: RobotModel, joint_ids: np.ndarray, oscillator, config: EpisodeConfig) -> np.ndarray:
     """Servo commands of every candidate for every tick, (population, ticks, nu)."""
-    ticks = config.ticks(robot)
-    cpg = trajectory(oscillator, ticks, robot.biped.physics.control_period)
-    shaper = CommandShaper(robot, joint_ids, cpg.shape[0], config.settle_s)
-    commands = np.empty((cpg.shape[0], ticks, robot.model.nu))
-    for tick in range(ticks):
-        commands[:, tick] = shaper(tick, cpg[:, tick])
-    return commands
+    return np.concatenate(list(command_chunks(robot, joint_ids, oscillator, config)), axis=1)
+
+
+def _split(commands: np.ndarray, per_chunk: int) -> Iterator[np.ndarray]:
+    for t0 in range(0, commands.shape[1], per_chunk):
+        yield commands[:, t0 : t0 + per_chunk]
 
 
 class Engine:
@@ -77,8 +96,10 @@ class Engine:
         self.model = robot.blind_model
         self._datas = [mujoco.MjData(self.model) for _ in range(workers)]
         self._pool = rollout.Rollout(nthread=workers)
+        self._physics = ThreadPoolExecutor(max_workers=1, thread_name_prefix="physics")
 
     def close(self) -> None:
+        self._physics.shutdown()
         self._pool.close()
 
     def __enter__(self) -> Engine:
@@ -87,25 +108,39 @@ class Engine:
     def __exit__(self, *exc) -> None:
         self.close()
 
-    def simulate(self, commands: np.ndarray, config: EpisodeConfig, keep_qpos: bool = False) -> Trajectories:
+    def simulate(self, commands: np.ndarray | Iterator[np.ndarray], config: EpisodeConfig,
+                 keep_qpos: bool = False, population: int | None = None) -> Trajectories:
+        """Run the episodes; `commands` is (population, ticks, nu) or `command_chunks(...)`.
+
+        While chunk k's physics runs (C threads, the GIL released), chunk k + 1's commands are
+        computed here; the order of every computation is the same as one after the other.
+        """
         robot, model = self.robot, self.model
         sub = robot.control_substeps
-        population, ticks, _ = commands.shape
+        per_chunk = config.chunk_steps(robot) // sub
+        ticks = config.ticks(robot)
+        if isinstance(commands, np.ndarray):
+            population, ticks, _ = commands.shape
+            commands = _split(commands, per_chunk)
+        if population is None:
+            raise ValueError("population is needed with a stream of command chunks")
         steps = ticks * sub
-        chunk = config.chunk_steps(robot)
         result = empty_trajectories(robot, population, steps, config, keep_qpos)
         state = initial_states(robot, population)
         alive = np.arange(population)
-        for c0 in range(0, steps, chunk):
-            if alive.size == 0:
-                break
-            c1 = min(steps, c0 + chunk)
-            control = np.repeat(commands[alive, c0 // sub : c1 // sub], sub, axis=1)
-            states, _ = self._pool.rollout(model, self._datas, state[alive], control, nstep=c1 - c0)
+        chunk = next(commands, None)
+        c0 = 0
+        while chunk is not None and alive.size:
+            c1 = c0 + chunk.shape[1] * sub
+            control = np.repeat(chunk[alive], sub, axis=1)
+            physics = self._physics.submit(self._pool.rollout, model, self._datas, state[alive], control, nstep=c1 - c0)
+            chunk = next(commands, None)  # overlaps the physics
+            states, _ = physics.result()
             result.steps_simulated += alive.size * (c1 - c0)
             ended = record_chunk(robot, result, alive, c0, states, control)
             state[alive] = states[:, -1]
             alive = alive[~ended]
+            c0 = c1
         return result
 
 

@@ -7,7 +7,7 @@ import numpy as np
 
 from gaitgen.gaits import Gait
 from gaitgen.robots import RobotModel
-from gaitgen.sim.engine import Engine, Trajectories, open_loop_commands
+from gaitgen.sim.engine import Engine, Trajectories, command_chunks
 from gaitgen.sim.episode import EpisodeConfig
 from gaitgen.sim.fitness import Metrics, score
 
@@ -26,12 +26,18 @@ class Evaluator:
         self.engine.close()
 
     def commands(self, genes: np.ndarray, config: EpisodeConfig | None = None) -> np.ndarray:
+        """Every tick's servo commands at once (the engine streams them; this is for plots and tests)."""
+        return np.concatenate(list(self._command_chunks(genes, config or self.config)), axis=1)
+
+    def _command_chunks(self, genes: np.ndarray, config: EpisodeConfig):
         oscillator = self.gait.oscillator(self.kind, self.codec.decode(genes))
-        return open_loop_commands(self.robot, self.joint_ids, oscillator, config or self.config)
+        return command_chunks(self.robot, self.joint_ids, oscillator, config)
 
     def trajectories(self, genes: np.ndarray, config: EpisodeConfig | None = None, keep_qpos: bool = False) -> Trajectories:
         config = config or self.config
-        traj = self.engine.simulate(self.commands(genes, config), config, keep_qpos=keep_qpos)
+        genes = np.atleast_2d(genes)
+        traj = self.engine.simulate(self._command_chunks(genes, config), config, keep_qpos=keep_qpos,
+                                    population=genes.shape[0])
         self.steps_simulated += traj.steps_simulated
         return traj
 
