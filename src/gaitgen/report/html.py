@@ -294,7 +294,7 @@ def _read_toml(path: Path) -> dict[str, Any]:
 
 def cmd_report(args: argparse.Namespace) -> None:
     from gaitgen.evolve.files import atomic_write
-    from gaitgen.report.render import writable
+    from gaitgen.storage import writable
 
     directory = Path(args.directory)
     if not directory.is_dir():

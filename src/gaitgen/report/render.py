@@ -11,7 +11,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-from gaitgen.storage import atomic_path, writable  # noqa: E402,F401  (writable: re-exported for commands)
+from gaitgen.storage import atomic_path  # noqa: E402
 from gaitgen.robots import RobotModel  # noqa: E402
 
 

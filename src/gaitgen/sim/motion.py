@@ -235,7 +235,7 @@ def gait_motion(robot: RobotModel, result, periods: int, step_s: float) -> Expor
 # --- command line -----------------------------------------------------------------------------
 
 def cmd_export(args: argparse.Namespace) -> None:
-    from gaitgen.report.render import writable
+    from gaitgen.storage import writable
     from gaitgen.sim.replay import load_result
 
     path = writable(Path(args.motion))

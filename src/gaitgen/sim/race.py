@@ -304,7 +304,8 @@ def video_frames(result: RaceResult, width: int = 640, height: int = 360):
 # --- command line -----------------------------------------------------------------------------
 
 def cmd_race(args: argparse.Namespace) -> None:
-    from gaitgen.report.render import save_video, writable
+    from gaitgen.report.render import save_video
+    from gaitgen.storage import writable
 
     video = writable(Path(args.video)) if args.video else None
     plot = writable(Path(args.plot)) if args.plot else None
