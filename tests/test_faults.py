@@ -175,15 +175,18 @@ def test_diverging_candidates_are_failed_with_a_reason_and_the_run_goes_on(tmp_p
     """Commands are clipped and slewed, the CPG's energy bounded: no gene of a valid gait can blow the
     physics up. So the genes' own commands are poisoned: each batch's candidate with the longest
     period gets a NaN joint target 0.3 s in (still settling, so it has not fallen yet); the real engine, scoring and history do the rest."""
-    commands = Evaluator.commands
+    chunks = Evaluator._command_chunks
 
-    def poisoned(self, genes, config=None):
-        out = commands(self, genes, config)
-        if len(genes) > 1:
-            out[int(np.argmax(genes[:, 0])), 30:, 0] = np.nan
-        return out
+    def poisoned(self, genes, config):
+        target, start = (int(np.argmax(genes[:, 0])) if len(genes) > 1 else None), 0
+        for chunk in chunks(self, genes, config):  # the engine streams the commands chunk by chunk
+            if target is not None:
+                chunk = chunk.copy()
+                chunk[target, max(0, 30 - start) :, 0] = np.nan
+            start += chunk.shape[1]
+            yield chunk
 
-    monkeypatch.setattr(Evaluator, "commands", poisoned)
+    monkeypatch.setattr(Evaluator, "_command_chunks", poisoned)
     monkeypatch.chdir(tmp_path)  # MuJoCo logs the NaN warning to MUJOCO_LOG.TXT in the working directory
     out = tmp_path / "run"
     evolve(RunConfig(**{**CONFIG.__dict__, "generations": 3}), out)
