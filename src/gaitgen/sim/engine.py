@@ -129,18 +129,27 @@ class Engine:
         state = initial_states(robot, population)
         alive = np.arange(population)
         chunk = next(commands, None)
+        if chunk is None:
+            return result
+        control = np.repeat(chunk, sub, axis=1)
+        physics = self._physics.submit(self._pool.rollout, model, self._datas, state, control, nstep=control.shape[1])
+        upcoming = next(commands, None)  # computed while chunk 0's physics runs
         c0 = 0
-        while chunk is not None and alive.size:
-            c1 = c0 + chunk.shape[1] * sub
-            control = np.repeat(chunk[alive], sub, axis=1)
-            physics = self._physics.submit(self._pool.rollout, model, self._datas, state[alive], control, nstep=c1 - c0)
-            chunk = next(commands, None)  # overlaps the physics
+        while physics is not None:
             states, _ = physics.result()
+            c1 = c0 + control.shape[1]
             result.steps_simulated += alive.size * (c1 - c0)
-            ended = record_chunk(robot, result, alive, c0, states, control)
+            stops = find_stops(robot, states, c0)
             state[alive] = states[:, -1]
-            alive = alive[~ended]
-            c0 = c1
+            survivors = alive[~stops.ended]
+            physics, next_control = None, None
+            if upcoming is not None and survivors.size:  # start the next chunk before the bookkeeping
+                next_control = np.repeat(upcoming[survivors], sub, axis=1)
+                physics = self._physics.submit(self._pool.rollout, model, self._datas, state[survivors],
+                                               next_control, nstep=next_control.shape[1])
+            record_chunk(robot, result, alive, c0, states, control, stops)
+            upcoming = next(commands, None) if physics is not None else None
+            alive, control, c0 = survivors, next_control, c1
         return result
 
 
@@ -205,9 +214,19 @@ def empty_trajectories(robot: RobotModel, population: int, steps: int, config: E
     )
 
 
-def record_chunk(robot: RobotModel, result: Trajectories, rows: np.ndarray, c0: int, states: np.ndarray,
-            control: np.ndarray) -> np.ndarray:
-    """Store a chunk of states (rows, n, nstate) starting at step c0; return which rows ended.
+@dataclass(frozen=True)
+class Stops:
+    """Where each row of a chunk stopped: `first` is the stopping step (n if none)."""
+
+    ended: np.ndarray
+    first: np.ndarray
+    broken: np.ndarray
+    sane: np.ndarray
+    expected: np.ndarray
+
+
+def find_stops(robot: RobotModel, states: np.ndarray, c0: int) -> Stops:
+    """Which rows of a chunk of states (rows, n, nstate) from step c0 fell or failed, and when.
 
     A row ends when its robot fell or its physics failed (non-finite state, a MuJoCo reset
     that sends the clock back, or joint speeds no motor can reach).
@@ -217,32 +236,41 @@ def record_chunk(robot: RobotModel, result: Trajectories, rows: np.ndarray, c0: 
     n = states.shape[1]
     qpos = states[:, :, 1 : 1 + nq]
     qvel = states[:, :, 1 + nq : 1 + nq + nv]
-    clock = states[:, :, 0]
     expected = (c0 + 1 + np.arange(n)) * model.opt.timestep
-    finite = np.isfinite(states).all(axis=2)
-    sane = finite & (np.abs(clock - expected) < 0.5 * model.opt.timestep)
+    sane = np.isfinite(states).all(axis=2) & (np.abs(states[:, :, 0] - expected) < 0.5 * model.opt.timestep)
     sane &= np.abs(np.nan_to_num(qvel[:, :, 6:], nan=np.inf)).max(axis=2) < MAX_JOINT_SPEED
-    down = fallen(qpos[:, :, 2], qpos[:, :, 3:7], robot.stand_height)
     broken = ~sane
-    stop = down | broken
+    stop = fallen(qpos[:, :, 2], qpos[:, :, 3:7], robot.stand_height) | broken
     ended = stop.any(axis=1)
-    first = np.where(ended, stop.argmax(axis=1), n)
+    return Stops(ended, np.where(ended, stop.argmax(axis=1), n), broken, sane, expected)
+
+
+def record_chunk(robot: RobotModel, result: Trajectories, rows: np.ndarray, c0: int, states: np.ndarray,
+                 control: np.ndarray, stops: Stops | None = None) -> np.ndarray:
+    """Store a chunk of states (rows, n, nstate) starting at step c0; return which rows ended."""
+    stops = stops or find_stops(robot, states, c0)
+    model = robot.model
+    nq, nv = model.nq, model.nv
+    n = states.shape[1]
+    qpos = states[:, :, 1 : 1 + nq]
+    qvel = states[:, :, 1 + nq : 1 + nq + nv]
+    first = stops.first
     keep = np.arange(n)[None, :] <= first[:, None]
     joint_q = qpos[:, :, robot.qpos_index]
     joint_v = qvel[:, :, robot.qvel_index]
     torque = np.clip(robot.servo_kp * (control - joint_q), -robot.max_torque, robot.max_torque)
     power = np.abs(torque * joint_v).sum(axis=2)
     result.torso[rows, c0 : c0 + n] = np.where(keep[:, :, None], qpos[:, :, :7], np.nan)
-    result.power[rows, c0 : c0 + n] = np.where(keep & sane, np.nan_to_num(power), 0.0)
+    result.power[rows, c0 : c0 + n] = np.where(keep & stops.sane, np.nan_to_num(power), 0.0)
     if result.qpos is not None:
         result.qpos[rows, c0 : c0 + n] = np.where(keep[:, :, None], qpos, np.nan)
-    for k in np.flatnonzero(ended):
+    for k in np.flatnonzero(stops.ended):
         step = c0 + int(first[k])
-        if broken[k, first[k]]:
-            result.failure[rows[k]] = _failure_reason(states[k, first[k]], expected[first[k]], step, model)
+        if stops.broken[k, first[k]]:
+            result.failure[rows[k]] = _failure_reason(states[k, first[k]], stops.expected[first[k]], step, model)
             result.torso[rows[k], step] = np.nan
         result.fall_step[rows[k]] = step
-    return ended
+    return stops.ended
 
 
 def _failure_reason(state: np.ndarray, expected_time: float, step: int, model: mujoco.MjModel) -> str:
