@@ -201,8 +201,7 @@ def cmd_replay(args: argparse.Namespace) -> None:
     if video is not None:
         from gaitgen.report.render import frames, save_video
 
-        robot = __import__("gaitgen.robots", fromlist=["load"]).load()
-        count = save_video(frames(robot, video_frames(traj)), video, VIDEO_FPS)
+        count = save_video(frames(_robot(), video_frames(traj)), video, VIDEO_FPS)
         summary["video"] = str(video)
         summary["video_frames"] = count
 
