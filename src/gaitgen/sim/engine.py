@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from collections.abc import Iterator
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor
 from typing import Callable
 
 import mujoco
@@ -112,10 +112,11 @@ class Engine:
                  keep_qpos: bool = False, population: int | None = None) -> Trajectories:
         """Run the episodes; `commands` is (population, ticks, nu) or `command_chunks(...)`.
 
-        While chunk k's physics runs (C threads, the GIL released), chunk k + 1's commands are
-        computed here; the order of every computation is the same as one after the other.
+        While chunk k's physics runs (C threads, the GIL released), chunk k - 1 is recorded and
+        chunk k + 1's commands are computed here; only the cheap fall check stands between two
+        chunks. Every candidate sees the same computations as one after the other.
         """
-        robot, model = self.robot, self.model
+        robot = self.robot
         sub = robot.control_substeps
         per_chunk = config.chunk_steps(robot) // sub
         ticks = config.ticks(robot)
@@ -132,7 +133,7 @@ class Engine:
         if chunk is None:
             return result
         control = np.repeat(chunk, sub, axis=1)
-        physics = self._physics.submit(self._pool.rollout, model, self._datas, state, control, nstep=control.shape[1])
+        physics = self._start(state, control)
         upcoming = next(commands, None)  # computed while chunk 0's physics runs
         c0 = 0
         while physics is not None:
@@ -145,12 +146,15 @@ class Engine:
             physics, next_control = None, None
             if upcoming is not None and survivors.size:  # start the next chunk before the bookkeeping
                 next_control = np.repeat(upcoming[survivors], sub, axis=1)
-                physics = self._physics.submit(self._pool.rollout, model, self._datas, state[survivors],
-                                               next_control, nstep=next_control.shape[1])
+                physics = self._start(state[survivors], next_control)
             record_chunk(robot, result, alive, c0, states, control, stops)
             upcoming = next(commands, None) if physics is not None else None
             alive, control, c0 = survivors, next_control, c1
         return result
+
+    def _start(self, state: np.ndarray, control: np.ndarray) -> Future:
+        """One chunk's physics on the thread pool, in the background."""
+        return self._physics.submit(self._pool.rollout, self.model, self._datas, state, control, nstep=control.shape[1])
 
 
 def run_per_step(
