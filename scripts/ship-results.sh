@@ -9,7 +9,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 seed=${SEED:-21}
 gaits=("$@")
-[ ${#gaits[@]} -gt 0 ] || gaits=(frontal lateral-left lateral-right frontal-feedback frontal-robust)
+[ ${#gaits[@]} -gt 0 ] || gaits=(frontal lateral-left lateral-right turn-left turn-right frontal-feedback frontal-robust frontal-sprint)
 for gait in "${gaits[@]}"; do
   out=runs/ship/$gait-s$seed
   if [ -f "$out/checkpoint" ]; then

@@ -226,6 +226,23 @@ def test_level_changes_bend_the_output_without_a_jump(make, change: dict) -> Non
     assert steps[150:].max() < 2.5 * normal  # a jump of 0.35 rad or more would be 14x
 
 
+def test_coupling_change_while_running_relocks_as_a_network_built_with_it() -> None:
+    """set_params(a=, b=) from any state runs exactly as a fresh network with those weights
+    started in that state, the output stays continuous, and the new lock is reached."""
+    running = _pair(b12=-0.5, b21=-0.5)  # velocity coupling b < 0: anti-phase
+    trajectory(running, 300, DT)
+    x, v = running.state()
+    running.set_params(a=[[0, 0.0], [0.0, 0]], b=[[0, 0.5], [0.5, 0]])  # b > 0: in phase
+    fresh = _pair(b12=0.5, b21=0.5)
+    fresh.set_state(x, v)
+    after = trajectory(running, 3000, DT)
+    np.testing.assert_array_equal(after, trajectory(fresh, 3000, DT))
+    assert np.abs(np.diff(after[0, :50], axis=0)).max() <= 0.5 * DT / 0.1 * 1.5  # no jump at the switch
+    assert abs(wrap(phase_difference(after[0, -1000:, 1], after[0, -1000:, 0], DT))) < 0.1
+    with pytest.raises(ValueError, match="^a must have shape"):
+        running.set_params(a=np.zeros((3, 3)))
+
+
 def test_energy_drop_to_a_tiny_value_stays_finite_and_converges() -> None:
     osc = LimitCycle(0.05, [[0.5, 0.5]], a=[[0, 0.5], [-0.5, 0]], alpha=3.0)
     trajectory(osc, 100, DT)

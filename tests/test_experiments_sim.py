@@ -81,40 +81,38 @@ def test_frontal_study_resumes_its_finished_runs(frontal, capsys) -> None:
     assert again["parameters"] == summary["parameters"]
 
 
-def test_sprint_keeps_the_limit_cycle_continuous_and_compares_a_sinusoid(frontal, tmp_path: Path, capsys) -> None:
+def test_sprint_runs_a_result_on_the_schedule_beside_the_plain_walk(frontal, tmp_path: Path, capsys) -> None:
     out, _ = frontal
     result = out / "runs" / "run0" / "best.json"
-    summary = _run(capsys, "experiment", "sprint", str(result), "--steps", "2", "--hold", "5", "--out", str(tmp_path))
-    assert {"own_speed_mps", "sprint_speed_mps", "sprint_frequency_hz", "lanes"} <= summary.keys()
+    summary = _run(capsys, "experiment", "sprint", str(result), "--start", "1", "--steps", "2", "--hold", "5",
+                   "--out", str(tmp_path))
+    assert {"speed_mps", "frequency_hz", "first_speed_mps", "last_speed_mps", "frequency_span", "lanes"} <= summary.keys()
     lanes = summary["lanes"]
-    assert list(lanes) == ["limit-cycle", "sine", "sine t/tau"]
+    assert list(lanes) == ["run0", "frontal"]  # --contrast: the shipped plain walk by default
     for lane in lanes.values():
-        assert len(lane["changes"]) == 2
-        assert lane["changes"][1]["frequency_hz"] > lane["changes"][0]["frequency_hz"]
-    # a change of tau bends the limit cycle's output: no step bigger than those of the second before
-    assert lanes["limit-cycle"]["max_jump_ratio"] < 1.5
-    assert lanes["sine"]["max_jump_ratio"] < 1.5
+        assert len(lane["speed_mps"]) == 3 and len(lane["jump_ratio"]) == 2
+        assert lane["frequency_hz"][2] > lane["frequency_hz"][1] > lane["frequency_hz"][0]
+        # a change of tau bends the limit cycle's output: no step much bigger than those of the second before
+        assert lane["max_jump_ratio"] < 1.5
+    assert summary["tau_factors"] == pytest.approx([1.0, 0.9, 0.81])
     _assert_png(tmp_path / "sprint.png")
     rows = _rows(tmp_path / "sprint.csv")
     assert len(rows) == 50 + 3 * 500
-    assert {"limit_cycle_speed_mps", "sine_t_over_tau_frequency_hz"} <= rows[0].keys()
+    assert {"run0_speed_mps", "frontal_frequency_hz", "frontal_LHipPitch_cpg_rad"} <= rows[0].keys()
 
 
-def test_limit_cycle_output_stays_continuous_through_a_sprint_schedule() -> None:
-    from gaitgen.experiments.sprint import _live_targets, _switched_targets
+@pytest.mark.parametrize("kind", ["limit-cycle", "sine", "fourier"])
+def test_every_oscillator_model_stays_continuous_through_a_tau_schedule(kind: str) -> None:
+    from gaitgen.robots import load
+    from gaitgen.sim.commands import cpg_targets
+    from gaitgen.sim.timeline import EpisodeConfig
 
-    gait = load_gait("frontal")
-    genome = Genome.of(gait, "limit-cycle")
-    genes = np.full((1, genome.size), 0.5)
-    make = lambda: genome.cpg(genes)
-    segment = np.repeat(np.arange(4), 300)
-    taus = 0.08 * 0.8 ** np.arange(4)
-    live = np.abs(np.diff(_live_targets(make(), taus, segment, 0.01), axis=0)).max(axis=1)
-    for change in (300, 600, 900):
-        assert live[change - 1] <= 1.2 * live[change - 100 : change - 1].max()
-    sine_make = lambda: Genome.of(gait, "sine").cpg(np.full((1, 9), 0.5))
-    switched = np.abs(np.diff(_switched_targets(sine_make, taus, segment, 0.01), axis=0)).max(axis=1)
-    assert max(switched[c - 1] / switched[c - 100 : c - 1].max() for c in (300, 600, 900)) > 2  # t / tau jumps
+    robot = load()
+    genome = Genome.of(load_gait("frontal"), kind)
+    config = EpisodeConfig(episode_s=12.0, tau_factors=(1.0, 0.8, 0.64, 0.512))
+    step = np.abs(np.diff(cpg_targets(genome.cpg(np.full((1, genome.size), 0.5)), config, robot)[0], axis=0)).max(axis=1)
+    for change in np.flatnonzero(np.diff(config.segment_ticks(robot))) + 1:  # phase-integrating: no jump
+        assert step[change - 1 : change + 1].max() <= 1.3 * step[change - 100 : change - 1].max()
 
 
 def test_oscillator_selection_compares_the_three_models(tmp_path: Path, capsys) -> None:
@@ -158,17 +156,19 @@ def test_lateral_gaits_load_and_random_genes_rarely_fall(robot, name: str, direc
     assert all(f is None for f in metrics.failure)
 
 
-@pytest.mark.parametrize("name, lag", [("lateral-left", np.pi / 4), ("lateral-right", -np.pi / 4)])
-def test_lateral_cross_coupling_locks_the_legs_at_the_mirror_phase(name: str, lag: float) -> None:
-    """The right leg does, sign flipped, what the left does, `mirror_phase` ahead: the fixed cross
+@pytest.mark.parametrize("name, sign", [("lateral-left", 1.0), ("lateral-right", -1.0)])
+def test_lateral_cross_coupling_locks_the_legs_at_the_mirror_phase(name: str, sign: float) -> None:
+    """The right leg does, sign flipped, what the left does, its lead (a gene) ahead: the cross
     weights must lock the limit cycles there whatever the in-leg genes are."""
     gait = load_gait(name)
-    assert gait.mirror and gait.mirror_phase == pytest.approx(lag)
     genome = Genome.of(gait, "limit-cycle")
-    x = trajectory(genome.cpg(np.random.default_rng(2).random((4, genome.size))), 2000, 0.01)[:, -600:]
-    for candidate in x:
+    genes = np.random.default_rng(2).random((4, genome.size))
+    leads = genome.decode(genes)["mirror_phase"]
+    assert gait.mirror and np.all(sign * leads > 0)  # the file fixes the direction of the lead
+    x = trajectory(genome.cpg(genes), 2000, 0.01)[:, -600:]
+    for candidate, lead in zip(x, leads):
         for left, right in ((0, 2), (1, 3)):  # hip roll, ankle roll
-            assert phase_difference(-candidate[:, right], candidate[:, left], 0.01) == pytest.approx(lag, abs=0.02)
+            assert phase_difference(-candidate[:, right], candidate[:, left], 0.01) == pytest.approx(lead, abs=0.02)
 
 
 def test_heading_weight_is_read_and_checked(tmp_path: Path) -> None:

@@ -1,6 +1,8 @@
 """Webots .motion files: reading, writing, playing as a controller, and exporting a gait."""
 
 import json
+import shutil
+from pathlib import Path
 from importlib import resources
 
 import numpy as np
@@ -16,13 +18,7 @@ from gaitgen.playback.motion import Motion, format_motion, motion_commands, pars
 from gaitgen.results import read_result as load_result
 
 # a walking frontal gait (CMA-ES, 0.19 m/s over 30 s): a result file needs only these fields
-WALK = {
-    "tau": 0.0575796954385764, "LHipPitch.offset_delta": -0.10873130091438779, "LHipPitch.amplitude": 0.1866637972413295,
-    "LKneePitch.offset": 1.0040662420326143, "LKneePitch.amplitude": 0.131588559924715,
-    "LAnklePitch.offset_delta": 0.048812446860747455, "LAnklePitch.amplitude": 0.030409371064977334,
-    "LHipPitch-LKneePitch.a": -0.7155073861818375, "LHipPitch-LKneePitch.b": -0.5448712536426941,
-    "LKneePitch-LAnklePitch.a": -0.5697996158919287, "LKneePitch-LAnklePitch.b": -0.13580989002077748,
-}
+WALK = Path(__file__).parent / "data" / "frontal-walk.json"  # the test walk (gaitgen evolve frontal --seed 0)
 
 TEXT = """#WEBOTS_MOTION,V1.0,LHipPitch,LKneePitch,RHipPitch
 00:00:000,Pose1,-0.40000,0.70000,*
@@ -33,10 +29,8 @@ TEXT = """#WEBOTS_MOTION,V1.0,LHipPitch,LKneePitch,RHipPitch
 
 @pytest.fixture()
 def walk_result(tmp_path):
-    gait = (resources.files("gaitgen.gaits") / "frontal.toml").read_text()
     path = tmp_path / "best.json"
-    path.write_text(json.dumps({"format": 1, "gait": {"name": "frontal", "toml": gait},
-                                "oscillator": "limit-cycle", "parameters": WALK, "settle_s": 0.5}))
+    shutil.copy(WALK, path)
     return path
 
 
@@ -111,11 +105,11 @@ def test_unknown_joint_is_named(robot):
 
 def test_export_gives_the_gaits_commands(robot, walk_result, tmp_path):
     result = load_result(walk_result)
-    export = gait_motion(robot, result, periods=3, step_s=0.04)
+    export = gait_motion(robot, result, periods=3, step_s=0.02)  # a fast walk: 0.36 s a period
     write_motion(tmp_path / "walk.motion", export.motion)
     motion = read_motion(tmp_path / "walk.motion")
     assert len(motion.joints) == 22 and motion.duration == pytest.approx(3 * export.period_s, abs=1e-3)
-    assert 0.03 < np.diff(motion.times).mean() < 0.05
+    assert 0.015 < np.diff(motion.times).mean() < 0.025
     # the keyframes are the gait's servo commands at their times (to the file's 1e-5 rad)
     config = EpisodeConfig(episode_s=export.start_s + motion.duration + 1.0, settle_s=0.5)
     commands = result.commands(robot, config)

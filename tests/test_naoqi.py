@@ -36,10 +36,10 @@ def gaitgen(*args: str) -> list[str]:
 class NaoqiSim:
     """A naoqi-sim process; `stop()` sends SIGINT and returns its --json summary."""
 
-    def __init__(self) -> None:
+    def __init__(self, *options: str) -> None:
         self.url = f"tcp://127.0.0.1:{free_port()}"
-        self.proc = subprocess.Popen(gaitgen("naoqi-sim", "--listen", self.url, "--json"), stdout=subprocess.PIPE,
-                                     stderr=subprocess.PIPE, text=True, env=ENV, cwd=ROOT)
+        self.proc = subprocess.Popen(gaitgen("naoqi-sim", "--listen", self.url, "--json", *options),
+                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV, cwd=ROOT)
         while True:
             line = self.proc.stdout.readline()
             if not line:
@@ -147,6 +147,84 @@ def test_out_of_range_result_is_refused_before_any_motion(sim, tmp_path) -> None
     plan = json.loads(dry.stdout)
     assert len(plan["first_second"]) == 100 and plan["joints"][0] == "LHipPitch"
     assert sim.calls() == before
+
+
+def test_closed_loop_deploy_walks_as_far_as_its_replay(fresh) -> None:
+    """The shipped frontal-robust live (frontal-feedback, evolved in the nominal world only, falls in most real-time deploys on a loaded machine): each tick reads its sensors from ALMemory and runs its feedback."""
+    from gaitgen.playback.replay import replay
+    from gaitgen.results import read_result
+
+    nao = fresh
+    done = subprocess.run(gaitgen("deploy", "frontal-robust", "--url", nao.url, "--seconds", "10", "--json"),
+                          capture_output=True, text=True, env=ENV, cwd=ROOT, timeout=60)
+    calls = nao.calls()
+    served = nao.stop()
+    assert done.returncode == 0, done.stderr
+    run = json.loads(done.stdout)
+    metrics, _ = replay(read_result("frontal-robust"), 10.0)
+    print(f"\ndeploy {run}\nnaoqi-sim {served}\nclosed-loop replay distance {metrics.distance_m[0]:.4f} m")
+    assert not metrics.fell[0]  # the shipped result walks its replay
+    assert not run["fell"] and not served["fell"]
+    assert run["stopped_by"] == "time" and run["ticks"] >= 1050
+    assert calls.count("setAngles") == run["ticks"]
+    assert run["distance_m"] >= 0.7 * float(metrics.distance_m[0]) > 0.5
+
+
+def test_closed_loop_deploy_code_walks_a_simulated_nao_tick_by_tick() -> None:
+    """Deploy's per-tick code (its keys, `LiveGait`, the joints it sends) on naoqi-sim's physics
+    (`SimNao`), stepped without wall time: the closed loop itself, free of the machine's load."""
+    from gaitgen.playback.replay import replay
+    from gaitgen.results import read_result
+    from gaitgen.robot.deploy import sensor_keys
+    from gaitgen.robot.live import LiveGait
+    from gaitgen.robot.plan import make_plan, sent_joints
+    from gaitgen.robot.simulator import SimNao
+    from gaitgen.robots import load
+
+    robot = load()
+    result = read_result("frontal-feedback")
+    metrics, _ = replay(result, 10.0)
+    assert not metrics.fell[0]  # the shipped result walks its replay
+    plan = make_plan(robot, result, 10.0)
+    keys, joints = sensor_keys(plan), sent_joints(result.gait)
+    assert {"LAnkleRoll", "RHipRoll"} <= set(joints) - set(result.gait.joints)  # moved by its reflexes only
+    assert keys[:2] == [f"Device/SubDeviceList/InertialSensor/Angle{a}/Sensor/Value" for a in "XY"] and FSR in keys
+    sim, gait = SimNao(robot), LiveGait(plan.result, robot, plan.config, tuple(keys))
+    index, motors = [sim.sensors.index[k] for k in keys], robot.joint_ids(list(joints))
+    roll = robot.joint_ids(["LAnkleRoll"])[0]
+    x0, offset = float(sim.data.qpos[0]), 0.0
+    for k in range(len(plan.commands)):
+        command = gait.command(k, sim.values[index])
+        offset = max(offset, abs(float(command[roll] - robot.stand_ctrl[roll])))
+        sim.set_angles(motors, command[motors], 1.0)
+        sim.tick()
+        assert not sim.fallen_now, f"fell at tick {k}"
+    assert offset > 1e-4  # the reflexes read the gyroscope and moved the ankle rolls
+    assert float(sim.data.qpos[0]) - x0 >= 0.8 * float(metrics.distance_m[0]) > 0.5
+
+
+def test_closed_loop_result_is_refused_without_its_sensor() -> None:
+    """A robot that does not serve a key the gait's feedback reads: one line, exit 2, no motion call."""
+    nao = NaoqiSim("--hide-key", FSR)
+    try:
+        before = nao.calls()
+        done = subprocess.run(gaitgen("deploy", "frontal-feedback", "--url", nao.url), capture_output=True, text=True,
+                              env=ENV, cwd=ROOT, timeout=60)
+        assert done.returncode == 2 and done.stdout == "", done.stderr
+        assert len(done.stderr.strip().splitlines()) == 1 and FSR in done.stderr and "refused" in done.stderr
+        assert "RFoot" not in done.stderr  # only the missing key is named
+        after = nao.calls()
+        assert after[len(before):] == ["getBodyNames"] and not set(after) & MOTION  # nothing moved
+        assert not nao.stop()["fell"]
+    finally:
+        nao.kill()
+    dry = subprocess.run(gaitgen("deploy", "frontal-feedback", "--dry-run", "--json"), capture_output=True, text=True,
+                         env=ENV, cwd=ROOT, timeout=60)
+    plan = json.loads(dry.stdout)
+    assert plan["closed_loop"] is True and FSR in plan["feedback_keys"]
+    human = subprocess.run(gaitgen("deploy", "frontal-feedback", "--dry-run"), capture_output=True, text=True,
+                           env=ENV, cwd=ROOT, timeout=60)
+    assert "closed loop: below is only the CPG's open-loop part" in human.stdout
 
 
 def test_motion_semantics(sim) -> None:

@@ -1,6 +1,8 @@
 """Races: lanes in one scene that do not interact, scored like single-robot replays."""
 
 import json
+import shutil
+from pathlib import Path
 from importlib import resources
 
 import numpy as np
@@ -16,13 +18,7 @@ from gaitgen.robots.scene import lane_bits as _lane_bits, lanes_scene
 from gaitgen.playback.replay import replay
 from gaitgen.results import read_result as load_result
 
-WALK = {  # the walking frontal gait of tests/test_motion.py (0.19 m/s)
-    "tau": 0.0575796954385764, "LHipPitch.offset_delta": -0.10873130091438779, "LHipPitch.amplitude": 0.1866637972413295,
-    "LKneePitch.offset": 1.0040662420326143, "LKneePitch.amplitude": 0.131588559924715,
-    "LAnklePitch.offset_delta": 0.048812446860747455, "LAnklePitch.amplitude": 0.030409371064977334,
-    "LHipPitch-LKneePitch.a": -0.7155073861818375, "LHipPitch-LKneePitch.b": -0.5448712536426941,
-    "LKneePitch-LAnklePitch.a": -0.5697996158919287, "LKneePitch-LAnklePitch.b": -0.13580989002077748,
-}
+WALK = Path(__file__).parent / "data" / "frontal-walk.json"  # the test walk (gaitgen evolve frontal --seed 0)
 KEYFRAME_WALK = resources.files("gaitgen.gaits") / "keyframe-walk.motion"
 # from the stand pose, bends forward at the hips with straight knees: falls on its face after the settle
 TOPPLE = ("#WEBOTS_MOTION,V1.0,LHipPitch,RHipPitch,LKneePitch,RKneePitch\n"
@@ -38,10 +34,8 @@ TOLERANCE_M = 1e-4
 
 @pytest.fixture()
 def walk_result(tmp_path):
-    gait = (resources.files("gaitgen.gaits") / "frontal.toml").read_text()
     path = tmp_path / "walk.json"
-    path.write_text(json.dumps({"format": 1, "gait": {"name": "frontal", "toml": gait},
-                                "oscillator": "limit-cycle", "parameters": WALK, "settle_s": 0.5}))
+    shutil.copy(WALK, path)
     return path
 
 

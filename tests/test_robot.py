@@ -21,6 +21,13 @@ ACTUATED = (
 ).split()
 
 
+# The leg motors' facts from the reference (Maxon RE-max 24): stall torque, no-load speed,
+# and the reduction of each leg joint (the hip yaw-pitch has the roll joints' limits).
+STALL_NM, NO_LOAD_RAD_S = 0.0595, 8300 * 2 * np.pi / 60
+LEG_REDUCTION = {f"{side}{name}": (130.85 if name in ("HipPitch", "KneePitch", "AnklePitch") else 201.3)
+                 for side in "LR" for name in ("HipYawPitch", "HipRoll", "HipPitch", "KneePitch", "AnklePitch", "AnkleRoll")}
+
+
 def reference_joints() -> dict[str, tuple[float, float, float, float]]:
     """(lower, upper, max torque, max speed) per joint, parsed from the reference's table."""
     if not REFERENCE.exists():
@@ -52,8 +59,14 @@ def test_joint_ranges_and_limits_equal_the_reference(robot):
         assert tuple(joint.range) == pytest.approx((lower, upper), abs=1e-9), name
         if name in ACTUATED:
             actuator = robot.model.actuator(name)
-            assert tuple(actuator.forcerange) == pytest.approx((-torque, torque)), name
             assert robot.biped.joint(name).max_speed == speed
+            if name not in LEG_REDUCTION:  # no motor data: the table max torque
+                assert tuple(actuator.forcerange) == pytest.approx((-torque, torque)), name
+                continue
+            # legs: the torque that holds max speed against the damping, within the motor's stall
+            limit = robot.biped.servo.damping * speed
+            assert tuple(actuator.forcerange) == pytest.approx((-limit, limit)), name
+            assert limit <= STALL_NM * LEG_REDUCTION[name], name
 
 
 def test_hip_yaw_pitch_coupling_holds_while_driven(robot):
@@ -99,11 +112,42 @@ def test_servo_step_respects_speed_and_torque_limits(robot, joint, target):
         for _ in range(robot.control_substeps):
             mujoco.mj_step(model, data)
             speeds.append(abs(data.qvel[dof]))
-            assert np.all(np.abs(data.actuator_force) <= robot.max_torque + 1e-9)
+            assert np.all(np.abs(data.actuator_force) <= robot.force_limit + 1e-9)
     assert max(speeds) <= robot.max_speed[index]
     start = robot.stand_qpos[robot.model.joint(joint).qposadr[0]]
     moved = (data.qpos[robot.qpos_index[index]] - start) / (target - start)
     assert moved > 0.4  # and it really went towards the target
+
+
+@pytest.mark.parametrize("joint,target", [("LKneePitch", 2.0), ("LHipPitch", -1.5)])
+def test_leg_pitch_servo_reaches_most_of_max_speed_on_the_motor_line(robot, joint, target):
+    """A step on a leg pitch joint of the robot held in the air: its speed passes 5 rad/s
+    (torque limit over damping, the old bound, was 2.8), never its max speed, and the torque
+    the joint gets from motor and damping never leaves the motor's torque-speed line."""
+    model, data = robot.held_in_air()
+    index = robot.joint_ids([joint])[0]
+    dof = model.joint(joint).dofadr[0]
+    damping = model.dof_damping[dof]
+    stall, top = STALL_NM * LEG_REDUCTION[joint], robot.max_speed[index]
+    commanded = robot.stand_ctrl.copy()
+    step_target = commanded.copy()
+    step_target[index] = target
+    speeds = []
+    for _ in range(int(1.0 / robot.biped.physics.control_period)):
+        commanded = robot.limit_targets(step_target, commanded)
+        data.ctrl[:] = commanded
+        for _ in range(robot.control_substeps):
+            speed = data.qvel[dof]  # the step's forces are computed at this speed
+            mujoco.mj_step(model, data)
+            force = data.actuator_force[index]
+            torque = force - damping * speed  # motor torque at the joint (damping = back-EMF)
+            assert abs(force) <= robot.force_limit[index] + 1e-9
+            if torque * speed > 0:  # driving: under the line that ends at max speed
+                assert abs(torque) <= robot.force_limit[index] * (1 - abs(speed) / top) + 1e-9
+                assert abs(torque) <= stall * (1 - abs(speed) / (NO_LOAD_RAD_S / LEG_REDUCTION[joint]))
+            speeds.append(abs(data.qvel[dof]))
+    assert 5.0 < max(speeds) <= top
+    assert data.qpos[model.joint(joint).qposadr[0]] == pytest.approx(target, abs=0.06)
 
 
 def test_limit_targets_clips_to_range_and_slews():

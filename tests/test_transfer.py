@@ -11,6 +11,8 @@ import mujoco
 import numpy as np
 import pytest
 
+from gaitgen.robots.servo import servo_force_limit
+
 pb = pytest.importorskip("pybullet")  # the [pybullet] extra
 
 from gaitgen.cli import main  # noqa: E402
@@ -46,7 +48,10 @@ def test_urdf_has_the_tables_masses_inertias_and_joint_limits(robot, world) -> N
         if info[2] == pb.JOINT_REVOLUTE:
             joint = robot.biped.joint(name)
             assert info[8:10] == pytest.approx(tuple(model.joint(name).range)), name
-            assert (info[10], info[11]) == pytest.approx((joint.max_torque, joint.max_speed)), name
+            limit = servo_force_limit(joint, robot.biped.servo)  # MuJoCo's actuator force range, the same number
+            assert (info[10], info[11]) == pytest.approx((limit, joint.max_speed)), name
+            if name in robot.joint_names:
+                assert limit == pytest.approx(model.actuator(name).forcerange[1]), name
     assert sorted(n for n, k in kinds.items() if k == pb.JOINT_REVOLUTE) == sorted(j.name for j in robot.biped.hinges)
     assert sorted(n for n, k in kinds.items() if k == pb.JOINT_FIXED) == ["LWrist", "RWrist"]
 
@@ -65,14 +70,15 @@ def test_transfer_json_has_both_engines_mujoco_as_replay_and_a_real_pybullet_run
     from gaitgen.playback.replay import replay
     from gaitgen.results import read_result
 
-    run = subprocess.run([sys.executable, "-m", "gaitgen.cli", "transfer", str(WALK), "--engine", "pybullet",
+    walk = "frontal"  # the shipped result, which walks in PyBullet too (the test walk falls there at once)
+    run = subprocess.run([sys.executable, "-m", "gaitgen.cli", "transfer", walk, "--engine", "pybullet",
                           "--seconds", "5", "--json"], capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr
     assert run.stderr == ""  # PyBullet's build banner is kept off stderr too
     out = json.loads(run.stdout)  # one object, nothing else on stdout
     keys = {"speed_mps", "distance_m", "drift_m", "fell", "fall_time_s"}
     assert keys <= set(out["mujoco"]) and keys <= set(out["pybullet"])
-    metrics, _ = replay(read_result(WALK), 5.0)
+    metrics, _ = replay(read_result(walk), 5.0)
     expected = metrics.row(0)
     for key in keys:
         assert out["mujoco"][key] == expected[key], key
@@ -93,3 +99,83 @@ def test_transfer_bad_input_is_one_line_and_exit_2(argv, words, capsys) -> None:
     captured = capsys.readouterr()
     assert captured.out == ""
     assert words in captured.err and captured.err.count("\n") == 1
+
+
+def test_standing_robot_reads_the_same_sensors_in_both_engines(robot) -> None:
+    """PyBullet's sensors under ALMemory's names, against MuJoCo's (`sim.sensors`) on the standing robot."""
+    from gaitgen.playback.bullet_sensors import BulletSensors
+    from gaitgen.playback.transfer import standing
+    from gaitgen.robots.model import STAND_KEY
+    from gaitgen.sim.sensors import Sensors
+
+    model = robot.model
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key(STAND_KEY).id)
+    data.ctrl[:] = robot.stand_ctrl
+    for _ in range(200):
+        mujoco.mj_step(model, data)
+    mujoco.mj_forward(model, data)
+    world = standing(robot)
+    try:
+        sensors = BulletSensors(world)
+        keys = sensors.keys
+        mine, bullet = Sensors(robot), sensors.read()
+        mj = mine.select(mine.read(data), keys)
+        kind = lambda word: np.array([word in key for key in keys])  # noqa: E731
+        joints, cells, totals = kind("/Position/"), kind("/FSR/") & ~kind("TotalWeight"), kind("TotalWeight")
+        assert np.abs(bullet[joints] - mj[joints]).max() < 0.005  # rad
+        assert np.abs(bullet[kind("/Angle")] - mj[kind("/Angle")]).max() < 0.005  # rad; AngleY ~ 0.17: leaning forward
+        assert mj[kind("AngleY")][0] > 0.1 and np.abs(bullet[kind("/Gyroscope")]).max() < 0.01  # at rest
+        assert bullet[totals] == pytest.approx(mj[totals], abs=0.05)  # kg on each foot
+        assert bullet[totals].sum() == pytest.approx(mujoco.mj_getTotalmass(model), rel=0.02)
+        # each cell carries its share (a flat sole on four corners is statically indeterminate: the
+        # engines split a foot's load along its diagonals differently, its centre of pressure alike)
+        assert np.abs(bullet[cells] - mj[cells]).max() < 0.25
+        cell = np.array([key.split("/")[-3] for key in keys])  # FrontLeft ... RearRight
+        for foot in ("LFoot", "RFoot"):
+            for a, b in (("Front", "Rear"), ("Left", "Right")):
+                on = [kind(foot) & cells & (np.char.find(cell, side) >= 0) for side in (a, b)]
+                assert bullet[on[0]].sum() - bullet[on[1]].sum() == pytest.approx(mj[on[0]].sum() - mj[on[1]].sum(),
+                                                                                  abs=0.1)
+        # the gyroscope in the torso frame: the same body-frame spin read back by each engine
+        spin = np.array([0.3, -0.2, 0.1])
+        data.qvel[3:6] = spin
+        mujoco.mj_forward(model, data)
+        w, x, y, z = world.torso()[3:7]
+        turn = np.array(pb.getMatrixFromQuaternion([x, y, z, w])).reshape(3, 3)
+        pb.resetBaseVelocity(world.body, [0, 0, 0], (turn @ spin).tolist(), physicsClientId=world.client)
+        gyro = kind("/Gyroscope")
+        assert mine.select(mine.read(data), keys)[gyro] == pytest.approx(spin, abs=1e-9)
+        assert sensors.read()[gyro] == pytest.approx(spin, abs=1e-9)
+    finally:
+        world.close()
+
+
+def test_transfer_runs_a_closed_loop_gait_on_pybullets_sensors(robot) -> None:
+    from gaitgen.playback.replay import replay
+    from gaitgen.playback.transfer import _command_source, standing
+    from gaitgen.results import read_result
+
+    result = read_result("frontal-feedback")
+    run = subprocess.run([sys.executable, "-m", "gaitgen.cli", "transfer", "frontal-feedback", "--engine", "pybullet",
+                          "--seconds", "2", "--json"], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    out = json.loads(run.stdout)
+    metrics, _ = replay(result, 2.0)  # the closed-loop replay
+    assert out["mujoco"] == {key: metrics.row(0)[key] for key in out["mujoco"]}
+    assert out["pybullet"]["failure"] is None and abs(out["pybullet"]["distance_m"]) > 0.01
+    assert set(out) >= {"mujoco", "pybullet", "speed_ratio"}
+    # the feedback reads PyBullet: its reflexes move the ankle rolls (no oscillator of their own)
+    world = standing(robot)
+    try:
+        command_at = _command_source(result, robot, result.episode(1.0), world)
+        roll = robot.joint_ids(["LAnkleRoll"])[0]
+        moved = 0.0
+        for k in range(100):
+            command = command_at(k)
+            moved = max(moved, abs(float(command[roll] - robot.stand_ctrl[roll])))
+            for _ in range(robot.control_substeps):
+                world.step(command)
+        assert moved > 1e-4
+    finally:
+        world.close()

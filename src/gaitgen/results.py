@@ -58,8 +58,8 @@ class Result:
         return float(self.data["parameters"]["tau"])
 
     def episode(self, seconds: float) -> EpisodeConfig:
-        """The timeline of a run of this gait: its own settle, then `seconds`."""
-        return EpisodeConfig(episode_s=seconds, settle_s=self.settle_s)
+        """The timeline of a run of this gait: its own settle, then `seconds` (on its [sprint] tau schedule, if any)."""
+        return EpisodeConfig(episode_s=seconds, settle_s=self.settle_s).for_gait(self.gait)
 
     def cpg(self) -> Oscillator:
         """A fresh CPG of this gait (population 1)."""
@@ -72,11 +72,12 @@ class Result:
         return robot.joint_ids(self.gait.joints)
 
     def commands(self, robot: RobotModel, config: EpisodeConfig) -> np.ndarray:
-        """Servo commands (ticks, nu) of this open-loop gait, shaped exactly as in evaluation."""
+        """Servo commands (ticks, nu) of this open-loop gait, shaped exactly as in evaluation (the gait's tau
+        schedule unless `config` has its own)."""
         if self.gait.closed_loop:
             raise UsageError(f"result file {self.path}: gait {self.gait.name} has feedback, so its commands depend "
                              "on the sensors and cannot be computed ahead (replay it instead)")
-        return open_loop_commands(robot, self.joint_ids(robot), self.cpg(), config)[0]
+        return open_loop_commands(robot, self.joint_ids(robot), self.cpg(), config.for_gait(self.gait))[0]
 
 
 def result_data(*, gait: Gait, genome: Genome, genes: np.ndarray, run: dict[str, Any], generation: int,

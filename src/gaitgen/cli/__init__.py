@@ -6,7 +6,7 @@ import argparse
 import os
 import sys
 
-from gaitgen.cli import evolve, gaits, nao, playback, report, robot, robustness, transfer
+from gaitgen.cli import drive, evolve, gaits, nao, playback, report, robot, robustness, transfer
 from gaitgen.cli.support import Parser
 from gaitgen.errors import Interrupted, UsageError
 
@@ -23,7 +23,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 # Every command group, in the order `gaitgen --help` lists them.
-COMMANDS = (robot, gaits, evolve, playback, robustness, transfer, report, nao)
+COMMANDS = (robot, gaits, evolve, playback, drive, robustness, transfer, report, nao)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -39,10 +39,11 @@ def cmd_evolve(args: argparse.Namespace) -> None:
                           f"continue with: gaitgen evolve --out {out} --resume") from None
 
     def human(s: dict[str, Any]) -> None:
-        print(f"best fitness {s['best_fitness']:.3f} m over {config.episode_s:g} s; validated "
-              f"{s['best_validated_fitness']:.3f} m over {config.validate_s:g} s "
-              + (f"(fell at {s['validation_fall_time_s']:.2f} s)" if s["validation_fell"]
-                 else f"({s['validation_speed_mps']:.3f} m/s, no fall)"))
+        unit, rate = ("rad", f"{s['validation_yaw_rate_rps']:+.3f} rad/s") if s["turning"] else \
+            ("m", f"{s['validation_speed_mps']:.3f} m/s")
+        print(f"best fitness {s['best_fitness']:.3f} {unit} over {config.episode_s:g} s; validated "
+              f"{s['best_validated_fitness']:.3f} {unit} over {config.validate_s:g} s "
+              + (f"(fell at {s['validation_fall_time_s']:.2f} s)" if s["validation_fell"] else f"({rate}, no fall)"))
         print(f"{s['generations']} generations, {s['evaluations']} evaluations, {s['wall_s']:.1f} s")
         print(f"wrote {s['out']}/ (best.json, history.csv, run.toml, plots/fitness.png)")
         print(f"replay it: gaitgen replay {s['best']} --seconds 30 --video {s['out']}/walk.mp4")

@@ -28,7 +28,8 @@ def cmd_naoqi_sim(args: argparse.Namespace) -> None:
     from gaitgen.robot.services import serve
     from gaitgen.robots import load
 
-    summary = serve(load(), args.listen, args.seconds, lambda url: print(f"READY {url}", flush=True))
+    summary = serve(load(), args.listen, args.seconds, lambda url: print(f"READY {url}", flush=True),
+                    tuple(args.hide_key))
 
     def human(s: dict[str, Any]) -> None:
         print(f"served {s['seconds']:g} s at {s['url']}: {s['ticks']} ticks, {s['late_ticks']} late (> 5 ms), "
@@ -49,6 +50,9 @@ def _add_naoqi_sim(sub: argparse._SubParsersAction) -> None:
                         help="where to listen (default tcp://127.0.0.1:9559, NAOqi's port)")
     parser.add_argument("--seconds", type=positive(float, "--seconds"), default=None,
                         help="stop after this many seconds (default: until Ctrl-C / SIGTERM)")
+    parser.add_argument("--hide-key", action="append", default=[], metavar="KEY",
+                        help="answer this ALMemory key as unknown, as a robot without that sensor (repeatable; "
+                             "to test a deploy's sensor check)")
 
 
 def cmd_deploy(args: argparse.Namespace) -> None:

@@ -52,7 +52,7 @@ def cmd_replay(args: argparse.Namespace) -> None:
     def human(s: dict[str, Any]) -> None:
         fall = f"fell at {s['fall_time_s']:.2f} s" if s["fell"] else "did not fall"
         print(f"{s['gait']} over {s['seconds']:g} s: {s['speed_mps']:.3f} m/s, {s['distance_m']:.2f} m along the "
-              f"target, drift {s['drift_m']:.3f} m, heading change {s['heading_change_rad']:+.2f} rad, {fall}")
+              f"target, drift {s['drift_m']:.3f} m, heading change {s['heading_change_rad']:+.2f} rad ({s['yaw_rate_rps']:+.3f} rad/s), {fall}")
         print(f"fitness {s['fitness']:.3f}, cost of transport {s['cost_of_transport']:.2f}")
         if "csv" in s:
             print(f"wrote {s['csv']} ({s['csv_rows']} rows, one a 10 ms tick)")

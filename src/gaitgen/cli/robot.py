@@ -27,8 +27,8 @@ def cmd_model(args: argparse.Namespace) -> None:
         atomic_write(writable(Path(args.export)), robot.to_xml().encode())
     joints = [
         {"name": j.name, "lower_rad": j.lower, "upper_rad": j.upper, "max_torque_nm": j.max_torque,
-         "max_speed_rad_s": j.max_speed}
-        for j in robot.biped.actuated
+         "servo_force_limit_nm": float(limit), "max_speed_rad_s": j.max_speed}
+        for j, limit in zip(robot.biped.actuated, robot.force_limit)
     ]
     summary = {
         "robot": robot.biped.name,
@@ -47,9 +47,10 @@ def cmd_model(args: argparse.Namespace) -> None:
     def human(s: dict[str, Any]) -> None:
         print(f"{s['robot']}: {s['dof']} DoF, {s['mass_kg']:.3f} kg, {s['bodies']} links, "
               f"step {s['timestep_s'] * 1e3:g} ms ({s['integrator']}), control every {s['control_period_s'] * 1e3:g} ms")
-        print(f"{'joint':<16}{'range (rad)':>20}{'max torque (N m)':>18}{'max speed (rad/s)':>19}")
+        print(f"{'joint':<16}{'range (rad)':>20}{'max torque (N m)':>18}{'servo limit (N m)':>19}{'max speed (rad/s)':>19}")
         for j in s["joints"]:
-            print(f"{j['name']:<16}{j['lower_rad']:>+9.4f} .. {j['upper_rad']:<+8.4f}{j['max_torque_nm']:>16.3f}{j['max_speed_rad_s']:>19.3f}")
+            print(f"{j['name']:<16}{j['lower_rad']:>+9.4f} .. {j['upper_rad']:<+8.4f}{j['max_torque_nm']:>16.3f}"
+                  f"{j['servo_force_limit_nm']:>19.3f}{j['max_speed_rad_s']:>19.3f}")
         for follower, leader in s["slaved"].items():
             print(f"{follower} is slaved to {leader}")
         if "exported" in s:

@@ -25,7 +25,9 @@ def cmd_transfer(args: argparse.Namespace) -> None:
                                "engine": args.engine, **transfer(result, args.seconds)}
 
     def human(s: dict[str, Any]) -> None:
-        print(f"{s['gait']} ({s['name']}) over {s['seconds']:g} s, the same open-loop commands in both engines")
+        how = ("the same CPG and feedback, reading each engine's sensors every tick" if result.gait.closed_loop
+               else "the same open-loop commands in both engines")
+        print(f"{s['gait']} ({s['name']}) over {s['seconds']:g} s, {how}")
         print(f"{'engine':<9}  {'speed (m/s)':>11}  {'distance (m)':>12}  {'drift (m)':>9}  {'heading (rad)':>13}  fall")
         for engine in ("mujoco", s["engine"]):
             row = s[engine]

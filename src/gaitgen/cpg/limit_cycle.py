@@ -110,9 +110,17 @@ class LimitCycle:
         tau: ArrayLike | None = None,
         energy: ArrayLike | None = None,
         offset: ArrayLike | None = None,
+        a: ArrayLike | None = None,
+        b: ArrayLike | None = None,
     ) -> None:
-        if tau is not None:
-            self._tau = self._checked_tau(tau)
+        """tau, a and b (coupling weights, as in the constructor) take effect at once; energy and
+        offset follow their smooth path. None leaves a parameter as it is."""
+        square = (self._shape[0], self._shape[1], self._shape[1])
+        new_a = self._a if a is None else as_array("a", a, square)
+        new_b = self._b if b is None else as_array("b", b, square)
+        new_tau = self._tau if tau is None else self._checked_tau(tau)
+        if tau is not None or a is not None or b is not None:
+            self._tau, self._a, self._b = new_tau, new_a, new_b
             self._update_coefficients()
         if energy is not None:
             self._energy.set(self._checked_energy(energy))

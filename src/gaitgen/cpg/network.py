@@ -172,7 +172,7 @@ class JointParams:
 def mirror(
     side: JointParams,
     *,
-    phase_offset: float = np.pi,
+    phase_offset: ArrayLike = np.pi,
     flip: Collection[str] = (),
     prefixes: tuple[str, str] = ("L", "R"),
 ) -> JointParams:
@@ -185,10 +185,11 @@ def mirror(
     """
     flip = _checked_flip(flip, side.joints)
     flipped = np.array([joint in flip for joint in side.joints])
+    lead = np.asarray(phase_offset, dtype=float).reshape(-1, *([1] * (side.phase.ndim - 1)))  # one or a candidate's
     if side.phase.ndim == 3:
-        shift = phase_offset * np.arange(1, side.phase.shape[2] + 1) + np.pi * flipped[:, None]
+        shift = lead * np.arange(1, side.phase.shape[2] + 1) + np.pi * flipped[:, None]
     else:
-        shift = phase_offset + np.pi * flipped
+        shift = lead + np.pi * flipped
     return JointParams(
         joints=side.joints + mirror_names(side.joints, prefixes),
         level=np.concatenate([side.level, side.level], axis=1),

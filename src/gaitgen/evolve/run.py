@@ -141,6 +141,8 @@ def _generations(config: RunConfig, gait: Gait, genome: Genome, episode: Episode
         "best_fitness": champion["metrics"]["fitness"],
         "best_validated_fitness": champion["validation"]["fitness"],
         "validation_speed_mps": champion["validation"]["speed_mps"],
+        "validation_yaw_rate_rps": champion["validation"]["yaw_rate_rps"],
+        "turning": bool(gait.turn),
         "validation_fell": champion["validation"]["fell"],
         "validation_fall_time_s": champion["validation"]["fall_time_s"],
         "generations": config.generations,

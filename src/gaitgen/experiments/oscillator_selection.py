@@ -93,6 +93,7 @@ def run_all(args: argparse.Namespace, root: Path, gait: str, model: str, populat
         summary = evolve(config, out, resume=done)
         best = max(float(row["best"]) for row in _history(Path(summary["out"])))
         walk = (f"fell at {summary['validation_fall_time_s']:.2f} s" if summary["validation_fell"]
+                else f"{summary['validation_yaw_rate_rps']:+.3f} rad/s" if summary["turning"]
                 else f"{summary['validation_speed_mps']:.3f} m/s")
         print(f"{label}run {k + 1} of {args.runs} (seed {args.seed + k}): best training fitness {best:.3f}; "
               f"best validated gait {walk} over {args.validate:g} s; {summary['wall_s']:.0f} s", file=sys.stderr)

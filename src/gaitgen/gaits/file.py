@@ -19,6 +19,7 @@ import numpy as np
 from gaitgen.cpg import Connection, NetworkSpec
 from gaitgen.errors import UsageError
 from gaitgen.gaits.schema import check
+from gaitgen.gaits.sprint import sprint_factors
 
 if TYPE_CHECKING:
     from gaitgen.robots import RobotModel
@@ -65,6 +66,11 @@ class Gait:
     reflexes: tuple[Reflex, ...] = ()  # [[feedback.reflex]]: sensor -> command offsets
     worlds: int = 1  # [worlds] count: each candidate is scored in the nominal world and worlds - 1 drawn ones
     world_ranges: tuple[tuple[str, tuple[float, float]], ...] = ()  # [worlds] ranges other than the defaults
+    unmirrored: tuple[str, ...] = ()  # side joints oscillated once, not mirrored (the Nao's one HipYawPitch motor)
+    turn: float = 0.0  # [fitness] turn: +1 left, -1 right: scored on heading change, not on travel
+    drift_weight: float = 0.0  # [fitness] drift_weight: a turning gait's penalty, rad per m travelled
+    mirror_phase_range: tuple[float, float] | None = None  # [genes] mirror_phase: the mirror's lead is a gene
+    sprint: tuple[float, ...] = ()  # [sprint]: the CPG tau's factor in each equal segment of an episode
 
     @property
     def closed_loop(self) -> bool:
@@ -72,14 +78,22 @@ class Gait:
 
     @property
     def joints(self) -> tuple[str, ...]:
-        """Every oscillated joint, in oscillator order (one side, then its mirror)."""
+        """Every oscillated joint, in oscillator order (one side, its mirror, then the unmirrored)."""
         return self.network.joints
 
     @property
+    def paired(self) -> tuple[str, ...]:
+        """The side joints that the mirror copies to the other leg."""
+        return tuple(j for j in self.side_joints if j not in self.unmirrored)
+
+    @property
     def network(self) -> NetworkSpec:
-        side = NetworkSpec(self.side_joints, tuple(Connection(i, j) for i, j in self.connections))
+        paired = self.paired
+        inner = tuple(Connection(i, j) for i, j in self.connections if i in paired and j in paired)
+        to_single = tuple(Connection(i, j) for i, j in self.connections if not (i in paired and j in paired))
+        side = NetworkSpec(paired, inner)
         full = side.mirrored(self.flip) if self.mirror else side
-        return NetworkSpec(full.joints, full.connections + self.cross)
+        return NetworkSpec(full.joints + self.unmirrored, full.connections + to_single + self.cross)
 
     @property
     def target_direction(self) -> np.ndarray:
@@ -166,9 +180,10 @@ def _check_joints(data: dict[str, Any], label: str, robot: RobotModel | None) ->
             if name not in side:
                 raise UsageError(f"{where}: genes.offset_follows.{joint}: {name} is not a joint of network.joints"
                                  f"{_nearest(name, side)}")
-    for name in data["network"].get("flip", ()):
-        if name not in side:
-            raise UsageError(f"{where}: network.flip: {name} is not a joint of network.joints{_nearest(name, side)}")
+    for key in ("flip", "unmirrored"):
+        for name in data["network"].get(key, ()):
+            if name not in side:
+                raise UsageError(f"{where}: network.{key}: {name} is not a joint of network.joints{_nearest(name, side)}")
     for k, connection in enumerate(data["network"].get("connection", ())):
         for name in connection["joints"]:
             if name not in side:
@@ -182,12 +197,12 @@ def _nearest(name: str, valid) -> str:
 
 
 def _parse(data: dict[str, Any], source: str, where: str) -> Gait:
-    network, genes = data["network"], data["genes"]
+    network, genes, fitness = data["network"], data["genes"], data.get("fitness", {})
     side = tuple(network["joints"])
     return Gait(
         name=str(data["name"]),
         description=str(data.get("description", "")),
-        target=(float(data["target"][0]), float(data["target"][1])),
+        target=(float(data["target"][0]), float(data["target"][1])) if "target" in data else (1.0, 0.0),
         side_joints=side,
         mirror=bool(network.get("mirror", False)),
         mirror_phase=float(network.get("mirror_phase", math.pi)),
@@ -204,7 +219,12 @@ def _parse(data: dict[str, Any], source: str, where: str) -> Gait:
         offset_ranges={j: _range(genes["offset"][j], f"{where}genes.offset.{j}") for j in side},
         offset_follows={j: (str(rule[0]), float(rule[1])) for j, rule in genes.get("offset_follows", {}).items()},
         source=source,
-        heading_weight=float(data.get("fitness", {}).get("heading_weight", 0.0)),
+        heading_weight=float(fitness.get("heading_weight", 0.0)),
+        unmirrored=tuple(network.get("unmirrored", ())),
+        turn={"left": 1.0, "right": -1.0}.get(fitness.get("turn", ""), 0.0),
+        drift_weight=float(fitness.get("drift_weight", 0.0)),
+        mirror_phase_range=_range(genes["mirror_phase"], f"{where}genes.mirror_phase") if "mirror_phase" in genes else None,
+        sprint=sprint_factors(data.get("sprint"), where),
         worlds=int(data.get("worlds", {}).get("count", 1)),
         world_ranges=tuple((key, _range(value, f"{where}worlds.{key}") if value[0] != value[1] else
                             (float(value[0]), float(value[1])))
@@ -243,6 +263,14 @@ def offset_interval(gait: Gait, joint: str) -> tuple[float, float]:
 def _validate(gait: Gait, label: str, robot: RobotModel | None) -> None:
     if not np.linalg.norm(gait.target) > 0:
         raise UsageError(f"gait {label}: target: must be a non-zero [x, y] direction")
+    data = gait.to_dict()
+    if ("target" in data) == bool(gait.turn):
+        raise UsageError(f"gait {label}: give either target (a walk's direction) or fitness.turn (a turning gait), "
+                         f"{'not both' if gait.turn else 'one of them'}")
+    if gait.mirror_phase_range and not gait.mirror:
+        raise UsageError(f"gait {label}: genes.mirror_phase: only means something with network.mirror = true")
+    if gait.unmirrored and not gait.mirror:
+        raise UsageError(f"gait {label}: network.unmirrored: only means something with network.mirror = true")
     try:
         network = gait.network
     except ValueError as error:

@@ -84,6 +84,8 @@ def offsets(gait: Gait, params: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
 
 def _codec(gait: Gait, kind: str) -> Codec:
     genes = [Gene("tau", *gait.tau_range)]
+    if gait.mirror_phase_range:
+        genes.append(Gene("mirror_phase", *gait.mirror_phase_range))
     for joint in gait.side_joints:
         genes.append(Gene(offset_gene(gait, joint), *gait.offset_ranges[joint]))
         low, high = gait.amplitude_ranges[joint]
@@ -124,6 +126,29 @@ def _check_connected(gait: Gait) -> None:
     if alone:
         raise UsageError(f"gait {gait.name}: joint {alone[0]} is coupled to no other oscillator of the network "
                          "(add a [[network.connection]] or [[network.cross]] that reaches it)")
+
+
+def _mirrored(gait: Gait, side: JointParams, lead) -> JointParams:
+    """The network's joint parameters: the paired side joints, their mirror, the unmirrored ones."""
+    if not gait.mirror:
+        return side
+    pick = lambda names: [gait.side_joints.index(j) for j in names]  # noqa: E731
+    paired, single = pick(gait.paired), pick(gait.unmirrored)
+    both = mirror(JointParams(gait.paired, side.level[:, paired], side.offset[:, paired], side.phase[:, paired]),
+                  phase_offset=lead, flip=gait.flip)
+    return JointParams(both.joints + gait.unmirrored,
+                       *(np.concatenate([getattr(both, k), getattr(side, k)[:, single]], axis=1)
+                         for k in ("level", "offset", "phase")))
+
+
+def _locked_at_the_mirror(gait: Gait, c, lead: np.ndarray) -> tuple[np.ndarray, ...]:
+    """A cross connection from a joint to its own mirror when the mirror's lead is a gene: the
+    weights keep the file's strength |(a, b)| and lock the pair where the mirror starts it,
+    psi = atan2(a, b) = lead (+ pi for a flipped joint, see `cpg.network.mirror`)."""
+    strength = float(np.hypot(c.a, c.b))
+    psi = lead + (np.pi if c.joint_i in gait.flip else 0.0)
+    a, b = strength * np.sin(psi), strength * np.cos(psi)
+    return a, b, -a, b
 
 
 @dataclass(frozen=True)
@@ -179,8 +204,8 @@ class Genome:
         else:
             level = np.stack([column(f"{j}.amplitude") for j in gait.side_joints], axis=1)
             phase = np.stack([column(f"{j}.phase") for j in gait.side_joints], axis=1)
-        side = JointParams(gait.side_joints, level, offset, phase)
-        both = mirror(side, phase_offset=gait.mirror_phase, flip=gait.flip) if gait.mirror else side
+        lead = column("mirror_phase") if gait.mirror_phase_range else gait.mirror_phase
+        both = _mirrored(gait, JointParams(gait.side_joints, level, offset, phase), lead)
         if kind == "limit-cycle":
             a, b = self._weights(column)
             return LimitCycle(tau, both.level**2, both.offset, a=a, b=b, alpha=gait.alpha, phase=both.phase)
@@ -200,15 +225,18 @@ class Genome:
         population = column("tau").shape[0]
         genes = {(i, j): (column(f"{i}-{j}.a"), column(f"{i}-{j}.b"), 1.0) for i, j in gait.connections}
         if gait.mirror:
-            rename = dict(zip(gait.side_joints, mirror_names(gait.side_joints)))
+            rename = dict(zip(gait.paired, mirror_names(gait.paired)))
             for i, j in gait.connections:
-                a, b, _ = genes[(i, j)]
-                genes[(rename[i], rename[j])] = (a, b, mirror_sign(i, j, gait.flip))
+                if i in rename and j in rename:  # a connection to an unmirrored joint has no copy
+                    a, b, _ = genes[(i, j)]
+                    genes[(rename[i], rename[j])] = (a, b, mirror_sign(i, j, gait.flip))
         cols: dict[str, list[np.ndarray]] = {"a": [], "b": [], "a_back": [], "b_back": []}
         for c in network.connections:
             if (c.joint_i, c.joint_j) in genes:
                 a, b, sign = genes[(c.joint_i, c.joint_j)]
                 values = (sign * a, sign * b, -sign * a, sign * b)
+            elif gait.mirror_phase_range and c.joint_j == mirror_names([c.joint_i])[0]:
+                values = _locked_at_the_mirror(gait, c, column("mirror_phase"))
             else:
                 values = tuple(np.full(population, w) for w in (c.a, c.b, c.reverse_a, c.reverse_b))
             for key, value in zip(cols, values):

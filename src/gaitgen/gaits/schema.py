@@ -36,6 +36,7 @@ SCHEMA = _table(
                 "mirror": {"type": "boolean"},
                 "mirror_phase": _NUMBER,
                 "flip": _NAMES,
+                "unmirrored": _NAMES,
                 "alpha": {"type": "number", "exclusiveMinimum": 0},
                 "connection": {"type": "array", "items": _table({"joints": _JOINT_PAIR}, ("joints",))},
                 "cross": {"type": "array", "items": _table({"joints": _JOINT_PAIR, "a": _NUMBER, "b": _NUMBER},
@@ -47,6 +48,7 @@ SCHEMA = _table(
             {
                 "tau": {**_PAIR, "items": {"type": "number", "exclusiveMinimum": 0}},
                 "coupling": _PAIR,
+                "mirror_phase": _PAIR,
                 "amplitude": {"type": "object", "additionalProperties": {**_PAIR, "items": {"type": "number", "minimum": 0}}},
                 "offset": {"type": "object", "additionalProperties": _PAIR},
                 "offset_follows": {"type": "object", "additionalProperties": {
@@ -54,7 +56,8 @@ SCHEMA = _table(
             },
             ("tau", "amplitude", "offset"),
         ),
-        "fitness": _table({"heading_weight": {"type": "number", "minimum": 0}}),
+        "fitness": _table({"heading_weight": {"type": "number", "minimum": 0}, "turn": {"enum": ["left", "right"]},
+                           "drift_weight": {"type": "number", "minimum": 0}}),
         "worlds": _table({
             "count": {"type": "integer", "minimum": 1},
             "friction": {**_PAIR, "items": {"type": "number", "exclusiveMinimum": 0}},
@@ -65,6 +68,8 @@ SCHEMA = _table(
             "slope_deg": {**_PAIR, "items": {"type": "number", "minimum": 0}},
             "push_Ns": {**_PAIR, "items": {"type": "number", "minimum": 0}},
         }, ("count",)),
+        "sprint": _table({"tau_factors": {**_PAIR, "items": {"type": "number", "exclusiveMinimum": 0}},
+                          "segments": {"type": "integer", "minimum": 2}}, ("tau_factors", "segments")),
         "feedback": _table({
             "contact": _table({"gain": {**_PAIR, "items": {"type": "number", "minimum": 0}}, "phase": _PAIR},
                               ("gain", "phase")),
@@ -75,7 +80,7 @@ SCHEMA = _table(
                 ("signal", "joints", "gain"))},
         }),
     },
-    ("name", "target", "network", "genes"),
+    ("name", "network", "genes"),
 )
 
 # what each key means, in the words of the README's schema table (and of `gaitgen gaits show`)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 from dataclasses import dataclass
 
 import numpy as np
@@ -34,7 +36,8 @@ def gait_motion(robot: RobotModel, result: Result, periods: int, step_s: float) 
     """
     settle = result.settle_s
     guess = 2 * np.pi * result.tau
-    commands = result.commands(robot, result.episode(EXPORT_WARMUP_S + 3 * guess * (periods + 2)))
+    episode = dataclasses.replace(result.episode(EXPORT_WARMUP_S + 3 * guess * (periods + 2)), tau_factors=(1.0,))
+    commands = result.commands(robot, episode)  # one frequency, the gene's, even for a [sprint] gait
     dt = robot.biped.physics.control_period
     first = round((settle + EXPORT_WARMUP_S) / dt)
     steady = commands[first:, robot.joint_ids(result.gait.joints)]

@@ -2,10 +2,13 @@
 
 The robot is the same table (`gaitgen.robots.urdf`), the commands are exactly the ones MuJoCo's
 evaluation sends (`Result.commands`, open loop, one per 10 ms tick, two 5 ms physics steps
-each), and the run is scored by the same `Task` through a `Trajectories`. The servo is
-MuJoCo's, written as torque control:
+each), and the run is scored by the same `Task` through a `Trajectories`. A closed-loop gait
+runs its own feedback code (`robot.live.LiveGait`: `sim.feedback.GaitFeedback` and the CPG's
+input) on PyBullet's sensors under ALMemory's names (`bullet_sensors`), read every tick from the
+state the previous tick ended in, as evaluation reads MuJoCo's. The servo is MuJoCo's, written
+as torque control:
 
-- tau = clip(kp (command - q), -max_torque, max_torque) - damping qdot, sent before every step
+- tau = clip(kp (command - q), -limit, limit) - damping qdot (limit: `servo_force_limit`), sent before every step
   (PyBullet's torques last one step); the default velocity motors are replaced by motors of
   target velocity 0 and force = friction loss, which is dry joint friction as a constraint,
   as MuJoCo's frictionloss is.
@@ -32,7 +35,9 @@ import numpy as np
 from gaitgen.results import Result
 from gaitgen.robots import RobotModel, load
 from gaitgen.robots.urdf import urdf
+from gaitgen.robots.servo import servo_force_limit
 from gaitgen.sim.task import Metrics
+from gaitgen.sim.timeline import EpisodeConfig
 from gaitgen.sim.trajectories import MAX_JOINT_SPEED, Trajectories
 
 
@@ -86,7 +91,7 @@ class PyBulletRobot:
         actuated = {name: k for k, name in enumerate(robot.joint_names)}
         self.command_column = np.array([actuated.get(n, 0) for n in self.hinges])  # ctrl entry of each hinge
         self.kp = np.array([biped.servo.kp if n in actuated else 0.0 for n in self.hinges])  # slaved: no motor
-        self.max_torque = np.array([biped.joint(n).max_torque for n in self.hinges])
+        self.force_limit = np.array([servo_force_limit(biped.joint(n), biped.servo) for n in self.hinges])
         self.damping = biped.servo.damping
         self.qpos_address = np.array([model.joint(n).qposadr[0] for n in self.hinges])
         self._contacts_and_friction(biped)
@@ -164,7 +169,7 @@ class PyBulletRobot:
         """One physics step under the servo, command = MuJoCo's ctrl vector; the (q, qdot, tau) before it."""
         q, qdot = self.joints()
         target = command[self.command_column]
-        servo = np.clip(self.kp * (target - q), -self.max_torque, self.max_torque)
+        servo = np.clip(self.kp * (target - q), -self.force_limit, self.force_limit)
         pb.setJointMotorControlArray(self.body, self.hinge_ids, pb.TORQUE_CONTROL,
                                      forces=(servo - self.damping * qdot).tolist(), physicsClientId=self.client)
         pb.stepSimulation(physicsClientId=self.client)
@@ -205,19 +210,35 @@ def standing(robot: RobotModel, seconds: float = SETTLE_S) -> PyBulletRobot:
     return world
 
 
+def _command_source(result: Result, robot: RobotModel, config: EpisodeConfig,
+                    world: PyBulletRobot):
+    """Tick k -> its command: an open-loop gait's precomputed ones, a closed loop's from PyBullet's sensors now."""
+    if not result.gait.closed_loop:
+        commands = result.commands(robot, config)
+        return lambda k: commands[k]
+    from gaitgen.playback.bullet_sensors import BulletSensors
+    from gaitgen.robot.live import LiveGait
+
+    sensors = BulletSensors(world)
+    gait = LiveGait(result, robot, config, sensors.keys)
+    return lambda k: gait.command(k, sensors.read())
+
+
 def run_pybullet(result: Result, seconds: float) -> tuple[Metrics, Trajectories]:
-    """The result's open-loop commands in PyBullet, scored by the result's Task (one row)."""
+    """The result's gait in PyBullet (open loop: its commands; closed: its feedback on PyBullet's
+    sensors), scored by the result's Task (one row)."""
     robot = load()
     config = result.episode(seconds)
-    commands = result.commands(robot, config)
-    sub = robot.control_substeps
+    ticks, sub = config.ticks(robot), robot.control_substeps
     task = result.task(robot)
-    traj = Trajectories.empty(robot, 1, len(commands) * sub, config.settle_ticks(robot) * sub, keep_qpos=False)
+    traj = Trajectories.empty(robot, 1, ticks * sub, config.settle_ticks(robot) * sub, keep_qpos=False)
     world = standing(robot)
     try:
+        command_at = _command_source(result, robot, config, world)
         traj.start = world.torso()
         step = 0
-        for command in commands:
+        for tick in range(ticks):
+            command = command_at(tick)
             for _ in range(sub):
                 servo, qdot = world.step(command)
                 torso = world.torso()

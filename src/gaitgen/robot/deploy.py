@@ -1,15 +1,20 @@
 """Run a result's gait on whatever answers at a NAOqi URL: a real Nao or naoqi-sim, one code path.
 
 1. Before any motion call: the plan (`plan.make_plan`: every command in range and speed, none
-   clipped); the robot's "Body" has every joint the run commands; ALMemory gives the torso angles
-   the fall check reads. A refusal is a UsageError (exit 2) and nothing has been sent to ALMotion
+   clipped; a closed-loop gait's open-loop part); the robot's "Body" has every joint the run
+   commands; ALMemory serves the torso angles the fall check reads and every key a closed-loop
+   gait's feedback reads. A refusal is a UsageError (exit 2) and nothing has been sent to ALMotion
    but getBodyNames.
 2. wakeUp, then the plan's first command (the gait's stand pose, all joints) over 2 s by
    angleInterpolation.
-3. The CPG live, tick by tick at 10 ms of wall time (`CommandShaper`: the same commands as the
-   plan while nothing stops it): setAngles(gait joints, command, 1.0) without waiting (each
-   command is within one tick's max-speed step of the last, so fraction 1.0 reaches it in a
-   tick), then ALMemory AngleX/AngleY; a tick whose start is over 5 ms late is counted.
+3. The CPG live, tick by tick at 10 ms of wall time (`live.LiveGait`): one ALMemory getListData
+   of AngleX/AngleY and, for a closed-loop gait, of the keys its feedback reads, whose readings
+   go through the simulation's own feedback code (`sim.feedback.GaitFeedback`: the contact pull
+   as the CPG's input s, the reflexes' command offsets); `CommandShaper` shapes the command (an
+   open-loop gait's are the plan's while nothing stops it); setAngles(the gait's joints and those
+   its reflexes move, command, 1.0) without waiting (each command is within one tick's max-speed
+   step of the last, so fraction 1.0 reaches it in a tick). A tick whose start is over 5 ms late
+   is counted.
 4. Stops: a fall (torso tilt from AngleX/AngleY past the fall rule's 50 deg) -> rest() at once
    (protective crouch, stiffness off), stopped_by "fall"; SIGINT/SIGTERM -> the CPG's amplitudes
    to zero along its smooth parameter path (99 % gone in 0.66 s) over a 1 s fade, then rest(),
@@ -29,8 +34,8 @@ import numpy as np
 
 from gaitgen.errors import UsageError
 from gaitgen.robot.link import Link, RobotLost, RobotRefused
-from gaitgen.robot.plan import Plan
-from gaitgen.sim.commands import CommandShaper
+from gaitgen.robot.live import LiveGait
+from gaitgen.robot.plan import Plan, feedback_keys, sent_joints
 from gaitgen.sim.posture import FALL_TILT_RAD
 from gaitgen.sim.sensors import inertial_key
 
@@ -41,16 +46,40 @@ LATE_S = 0.005
 ANGLES = [inertial_key("AngleX"), inertial_key("AngleY")]
 
 
+def sensor_keys(plan: Plan) -> list[str]:
+    """What each tick reads from ALMemory: the torso angles (the fall check), then the feedback's other keys."""
+    return ANGLES + [key for key in feedback_keys(plan.result.gait) if key not in ANGLES]
+
+
 def check_robot(link: Link, plan: Plan) -> None:
     """The pre-motion checks that need the robot (no motion call)."""
     try:
         body = link.call(link.motion, "getBodyNames", "Body")
-        link.call(link.memory, "getListData", ANGLES)
     except RobotRefused as refused:
         raise UsageError(f"the robot at {link.url} refused a check: {refused}") from None
     missing = [j for j in plan.robot.joint_names if j not in body]
     if missing:
         raise UsageError(f"the robot at {link.url} has no joint(s) {', '.join(missing)}; refused")
+    keys = sensor_keys(plan)
+    try:
+        readings = link.call(link.memory, "getListData", keys)
+        unserved = [key for key, value in zip(keys, readings) if not isinstance(value, (int, float))]
+    except RobotRefused as refused:
+        unserved = [key for key in keys if not _served(link, key)]
+        if not unserved:
+            raise UsageError(f"the robot at {link.url} refused a check: {refused}") from None
+    if unserved:
+        reader = f"gait {plan.result.gait.name}'s feedback and the fall check read" if len(keys) > 2 else \
+            "the fall check reads"
+        raise UsageError(f"the robot at {link.url} does not serve the ALMemory key(s) {', '.join(unserved)}, "
+                         f"which {reader}; refused")
+
+
+def _served(link: Link, key: str) -> bool:
+    try:
+        return isinstance(link.call(link.memory, "getData", key), (int, float))
+    except RobotRefused:
+        return False
 
 
 def tilt(roll: float, pitch: float) -> float:
@@ -98,7 +127,7 @@ def _run(link: Link, plan: Plan, signals: _Signals) -> dict[str, Any]:
     motion, robot = link.motion, plan.robot
     summary: dict[str, Any] = {"url": link.url, "gait": plan.result.gait.name, "distance_m": 0.0, "seconds": 0.0,
                                "fell": False, "stopped_by": None, "ticks": 0, "late_ticks": 0,
-                               "worst_lateness_ms": 0.0}
+                               "worst_lateness_ms": 0.0, "closed_loop": plan.result.gait.closed_loop}
     link.call(motion, "wakeUp", extra_s=WAKE_WAIT_S)
     names = list(robot.joint_names)
     stand = [[float(a)] for a in plan.stand]
@@ -109,8 +138,9 @@ def _run(link: Link, plan: Plan, signals: _Signals) -> dict[str, Any]:
         link.call(motion, "rest", extra_s=REST_WAIT_S)
         return summary
     start = link.call(motion, "getRobotPosition", True)
-    cpg, joints = plan.result.cpg(), list(plan.joints)
-    shaper = CommandShaper(robot, plan.joint_ids, 1, plan.config.settle_s)
+    keys, joints = sensor_keys(plan), list(sent_joints(plan.result.gait))
+    gait, sent = LiveGait(plan.result, robot, plan.config, tuple(keys)), robot.joint_ids(joints)
+    cpg = gait.cpg
     dt, ticks = plan.dt, len(plan.commands)
     pending, fade_end, worst, late = None, None, 0.0, 0
     t0 = time.perf_counter()
@@ -131,17 +161,16 @@ def _run(link: Link, plan: Plan, signals: _Signals) -> dict[str, Any]:
             fade_end = k + int(round(FADE_S / dt))
         if fade_end is not None and (k >= fade_end or signals.count > 1):
             break
-        command = shaper(k, cpg.targets())[0, plan.joint_ids]
-        cpg.step(dt)
-        if pending is not None:
-            link.wait(pending, "setAngles")
-        pending = link.send(motion, "setAngles", joints, [float(v) for v in command], 1.0)
-        roll, pitch = link.call(link.memory, "getListData", ANGLES)
-        k += 1
-        if tilt(roll, pitch) > FALL_TILT_RAD:
+        readings = np.array(link.call(link.memory, "getListData", keys), dtype=float)
+        if tilt(readings[0], readings[1]) > FALL_TILT_RAD:
             summary.update(fell=True, stopped_by="fall", seconds=round(time.perf_counter() - t0, 3))
             summary["distance_m"] = _distance(link, plan, start)
             break
+        command = gait.command(k, readings)[sent]
+        if pending is not None:
+            link.wait(pending, "setAngles")
+        pending = link.send(motion, "setAngles", joints, [float(v) for v in command], 1.0)
+        k += 1
     if pending is not None:
         link.wait(pending, "setAngles")
     summary.update(ticks=k, late_ticks=int(late), worst_lateness_ms=round(worst * 1e3, 3))

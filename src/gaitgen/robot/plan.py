@@ -11,6 +11,15 @@ The open-loop command sequence of the whole run (`Result.commands`: the CPG thro
   shaper makes this impossible: checked all the same, it is what the robot would refuse).
 Slew limiting (a CPG faster than a motor) is not refused: the robot's motion interpolation slews
 the same way and the gait was evolved with it.
+
+A gait with a [sprint] table runs on its tau schedule over the plan's seconds (`plan.config`,
+`Result.episode`): the plan's commands and checks are made on it, and so is the live CPG of a
+deploy (`live.LiveGait`).
+
+A closed-loop gait (a [feedback] table) is planned and checked on its open-loop part, the CPG
+without its feedback: what its sensors will add (the contact pull, the reflex offsets) is only
+known live. `feedback_keys` are the ALMemory keys its feedback reads; `sent_joints` the joints a
+deploy commands each tick (the gait's, then those only its reflexes move).
 """
 
 from __future__ import annotations
@@ -20,10 +29,11 @@ from typing import Any
 
 import numpy as np
 
-from gaitgen.cpg import trajectory
 from gaitgen.errors import UsageError
 from gaitgen.results import Result
 from gaitgen.robots import RobotModel
+from gaitgen.sim.commands import cpg_targets, open_loop_commands
+from gaitgen.sim.sensors import fsr_key, inertial_key
 from gaitgen.sim.timeline import EpisodeConfig, blend_weight
 
 SLACK = 1e-9
@@ -54,27 +64,43 @@ class Plan:
         return {
             "gait": self.result.gait.name, "result": str(self.result.path), "seconds": self.seconds,
             "settle_s": self.config.settle_s, "ticks": len(self.commands), "tick_s": self.dt,
+            "tau_factors": list(self.config.tau_factors),
             "joints": list(self.joints),
             "ranges": {j: [float(robot.ctrl_low[i]), float(robot.ctrl_high[i])] for j, i in zip(self.joints, ids)},
             "command_span": {j: [float(self.commands[:, i].min()), float(self.commands[:, i].max())]
                              for j, i in zip(self.joints, ids)},
             "stand_pose": dict(zip(robot.joint_names, self.stand.tolist())),
             "first_second": [[round(float(v), 5) for v in row] for row in first],
+            "closed_loop": self.result.gait.closed_loop, "feedback_keys": list(feedback_keys(self.result.gait)),
         }
 
 
 def make_plan(robot: RobotModel, result: Result, seconds: float) -> Plan:
     config = result.episode(seconds)
     ids = result.joint_ids(robot)
-    commands = result.commands(robot, config)
+    commands = result.commands(robot, config) if not result.gait.closed_loop else \
+        open_loop_commands(robot, ids, result.cpg(), config)[0]  # the feedback's part is only known live
     _check_unclipped(robot, result, config, ids)
     _check_commands(robot, result, commands)
     return Plan(robot, result, seconds, config, commands, tuple(result.gait.joints), ids)
 
 
+def feedback_keys(gait) -> tuple[str, ...]:
+    """The ALMemory keys a gait's feedback reads (`sim.feedback.GaitFeedback`); () for an open-loop gait."""
+    keys = [inertial_key(reflex.signal) for reflex in gait.reflexes]
+    if gait.contact is not None:
+        keys += [fsr_key("LFoot", "TotalWeight"), fsr_key("RFoot", "TotalWeight")]
+    return tuple(dict.fromkeys(keys))
+
+
+def sent_joints(gait) -> tuple[str, ...]:
+    """The joints a deploy commands every tick: the gait's, then the ones only its reflexes move."""
+    return tuple(dict.fromkeys([*gait.joints, *(j for reflex in gait.reflexes for j in reflex.joints)]))
+
+
 def _check_unclipped(robot: RobotModel, result: Result, config: EpisodeConfig, ids: np.ndarray) -> None:
     ticks, dt = config.ticks(robot), robot.biped.physics.control_period
-    targets = trajectory(result.cpg(), ticks, dt)[0]  # (ticks, joints), not clipped
+    targets = cpg_targets(result.cpg(), config, robot)[0]  # (ticks, joints), not clipped
     weight = np.array([blend_weight(k * dt, config.settle_s) for k in range(ticks)])[:, None]
     stand = robot.stand_ctrl[ids]
     wanted = stand + weight * (targets - stand)
@@ -103,6 +129,15 @@ def print_plan(plan: Plan) -> None:
     s = plan.summary()
     print(f"plan for {s['gait']} ({s['result']}): {s['settle_s']:g} s settle + {s['seconds']:g} s, "
           f"{s['ticks']} ticks of {s['tick_s'] * 1000:g} ms; all commands within range and speed")
+    if s["tau_factors"]:
+        print("the CPG's tau x " + ", ".join(f"{f:.3g}" for f in s["tau_factors"]) + " of its gene in equal segments "
+              "after the settle (the gait's [sprint] table)")
+    if s["closed_loop"]:
+        short = [k.removeprefix("Device/SubDeviceList/").removesuffix("/Sensor/Value") for k in s["feedback_keys"]]
+        extra = [j for j in sent_joints(plan.result.gait) if j not in s["joints"]]
+        print(f"closed loop: below is only the CPG's open-loop part; live, every tick reads {', '.join(short)} "
+              f"from ALMemory, and the contact pull and reflexes change the commands"
+              + (f" (the reflexes also move {', '.join(extra)})" if extra else ""))
     print("then: wakeUp, the stand pose over 2 s (angleInterpolation), the CPG by setAngles each tick, "
           "a 1 s fade-out and rest")
     print(f"{'joint':<14} {'range (rad)':>18} {'commands (rad)':>18}")

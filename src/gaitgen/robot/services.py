@@ -10,6 +10,8 @@ RuntimeError with exactly the message (`names.NaoqiError`). Every value sent is 
 Test hook, not a NAOqi key: ALMemory `gaitgen/Calls` is the list of ALMotion methods called so
 far, in order (a test checks that a refused deploy made no motion call); `gaitgen/Timing` the
 physics thread's tick figures; `gaitgen/Fallen` (sim.sensors.FALL_KEY) the fall flag now.
+`serve(..., hidden=KEYS)` (`naoqi-sim --hide-key`) answers those keys as unknown: a robot that
+lacks a sensor, for testing a deploy's sensor check.
 """
 
 from __future__ import annotations
@@ -162,6 +164,8 @@ def _lists(method: str, joints: list[str], given: Any) -> list[np.ndarray]:
 
 @qi.multiThreaded()
 class ALMemory(_Service):
+    hidden: frozenset[str] = frozenset()
+
     def getData(self, key):
         return self._do("ALMemory.getData", lambda: self._value("getData", key))
 
@@ -177,13 +181,14 @@ class ALMemory(_Service):
             return [c for c in self._calls if not c.startswith("ALMemory.")]
         if key == TIMING_KEY:
             return sim.timing()
-        index = sim.sensors.index.get(key) if isinstance(key, str) else None
+        index = sim.sensors.index.get(key) if isinstance(key, str) and key not in self.hidden else None
         if index is None:
             raise NaoqiError(f"ALMemory::{method}: unknown key {key}")
         return float(sim.values[index])
 
 
-def serve(robot: RobotModel, url: str, seconds: float | None, on_ready: Callable[[str], None]) -> dict[str, Any]:
+def serve(robot: RobotModel, url: str, seconds: float | None, on_ready: Callable[[str], None],
+          hidden: tuple[str, ...] = ()) -> dict[str, Any]:
     """Serve the simulated Nao at `url` until SIGINT/SIGTERM (or `seconds`); the run's figures."""
     check_url(url)
     sim = SimNao(robot)
@@ -195,7 +200,9 @@ def serve(robot: RobotModel, url: str, seconds: float | None, on_ready: Callable
     calls: list[str] = []
     names = BodyNames(robot)
     session.registerService("ALMotion", ALMotion(sim, names, calls))
-    session.registerService("ALMemory", ALMemory(sim, names, calls))
+    memory = ALMemory(sim, names, calls)
+    memory.hidden = frozenset(hidden)
+    session.registerService("ALMemory", memory)
     stop = threading.Event()
     physics = threading.Thread(target=sim.run, args=(stop, seconds), name="physics", daemon=True)
     previous = {sg: signal.signal(sg, lambda *_: stop.set()) for sg in (signal.SIGINT, signal.SIGTERM)}

@@ -14,6 +14,8 @@ from typing import Literal
 import mujoco
 import numpy as np
 
+from gaitgen.robots.servo import add_servo
+
 Vec3 = tuple[float, float, float]
 
 
@@ -50,6 +52,7 @@ class Joint:
     upper: float = 0.0
     max_torque: float = 0.0
     max_speed: float = 0.0
+    stall_torque: float = 0.0  # the motor's stall torque seen at the joint (x reduction); 0 = not known
     fixed: bool = False
 
 
@@ -185,7 +188,7 @@ def build_spec(biped: Biped, servo: ServoSettings | None = None) -> mujoco.MjSpe
             type=mujoco.mjtEq.mjEQ_JOINT, name1=follower, name2=leader, data=np.r_[0, 1, 0, 0, 0, np.zeros(7)]
         )
     for joint in biped.actuated:
-        _add_servo(spec, joint, servo)
+        add_servo(spec, joint, servo)
     _add_sensors(spec, biped)
     bodies[biped.root].add_camera(
         name="track", mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM, pos=[0.9, -0.9, 0.35],
@@ -236,23 +239,6 @@ def _add_sole(body: mujoco.MjsBody, foot: Foot, biped: Biped) -> None:
             name=name, type=mujoco.mjtGeom.mjGEOM_BOX, size=[hx, hy, 0.01],
             pos=[cx + sx * hx, cy + sy * hy, bottom], rgba=[0.9, 0.5, 0.1, 0.0],
         )
-
-
-def _add_servo(spec: mujoco.MjSpec, joint: Joint, servo: ServoSettings) -> None:
-    """Position servo: force = kp (target - q), clipped to the motor's max torque.
-
-    The joint's damping (from the servo settings) supplies the velocity term, so the
-    actuator itself is a pure P controller, as the identified Nao servo is.
-    """
-    actuator = spec.add_actuator(name=joint.name, target=joint.name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
-    actuator.gaintype = mujoco.mjtGain.mjGAIN_FIXED
-    actuator.biastype = mujoco.mjtBias.mjBIAS_AFFINE
-    actuator.gainprm[0] = servo.kp
-    actuator.biasprm[:3] = [0.0, -servo.kp, 0.0]
-    actuator.ctrlrange = [joint.lower, joint.upper]
-    actuator.ctrllimited = True
-    actuator.forcerange = [-joint.max_torque, joint.max_torque]
-    actuator.forcelimited = True
 
 
 def _add_sensors(spec: mujoco.MjSpec, biped: Biped) -> None:

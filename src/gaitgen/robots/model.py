@@ -62,6 +62,11 @@ class RobotModel:
     def max_torque(self) -> np.ndarray:
         return np.array([j.max_torque for j in self.biped.actuated])
 
+    @cached_property
+    def force_limit(self) -> np.ndarray:
+        """Each servo's force limit (`servo_force_limit`: above max torque on the leg joints)."""
+        return self.model.actuator_forcerange[:, 1].copy()
+
     @property
     def servo_kp(self) -> np.ndarray:
         return self.model.actuator_gainprm[:, 0].copy()
@@ -120,6 +125,23 @@ class RobotModel:
         mujoco.mj_resetDataKeyframe(self.model, data, self.model.key(STAND_KEY).id)
         mujoco.mj_forward(self.model, data)
         return data
+
+    def held_in_air(self, height: float = 0.6) -> tuple[mujoco.MjModel, mujoco.MjData]:
+        """The robot with its torso fixed `height` m above the floor, joints at the stand
+        keyframe, for servo tests: the legs swing freely, nothing touches the floor.
+
+        Built from the biped's own settings; its qpos/qvel hold the hinges only (no free
+        joint), in the same order; actuator order is unchanged.
+        """
+        spec = robot_scene(self.biped)
+        spec.delete(spec.joint("root"))
+        spec.body(self.biped.root).pos = [0.0, 0.0, height]
+        model = spec.compile()
+        data = mujoco.MjData(model)
+        data.qpos[:] = self.stand_qpos[7:]
+        data.ctrl[:] = self.stand_ctrl
+        mujoco.mj_forward(model, data)
+        return model, data
 
     def to_xml(self) -> str:
         return self.spec.to_xml()

@@ -60,7 +60,13 @@ _LINKS: tuple[tuple[str, float, tuple, tuple, tuple[Shape, ...]], ...] = (
 )
 
 _Y, _X, _Z = (0.0, 1.0, 0.0), (1.0, 0.0, 0.0), (0.0, 0.0, 1.0)
-# name, parent, child, origin, axis, lower, upper, max torque, max speed (parents first)
+# Leg motors: Maxon RE-max 24, stall torque 59.5 mN m, reductions 130.85 (pitch joints) and
+# 201.3 (roll joints and the hip yaw-pitch, which share the roll joints' limits).
+_LEG_STALL = 0.0595
+_PITCH = _LEG_STALL * 130.85  # N m at the joint
+_ROLL = _LEG_STALL * 201.3
+# name, parent, child, origin, axis, lower, upper, max torque, max speed, [stall torque at
+# the joint] (parents first)
 _JOINTS: tuple[tuple, ...] = (
     ("HeadYaw", "torso", "Neck", (0, 0, 0.1265), _Z, -2.0857, 2.0857, 1.547, 8.268),
     ("HeadPitch", "Neck", "Head", (0, 0, 0), _Y, -0.6720, 0.5149, 1.532, 7.194),
@@ -72,18 +78,18 @@ _JOINTS: tuple[tuple, ...] = (
     ("RShoulderRoll", "RShoulder", "RBicep", (0, 0, 0), _Z, -1.3264, 0.3142, 1.783, 7.194),
     ("RElbowYaw", "RBicep", "RElbow", (0.105, -0.015, 0), _X, -2.0857, 2.0857, 1.547, 8.268),
     ("RElbowRoll", "RElbow", "RForeArm", (0, 0, 0), _Z, 0.0349, 1.5446, 1.532, 7.194),
-    ("LHipYawPitch", "torso", "LPelvis", (0, 0.050, -0.085), (0, 0.7071, -0.7071), -1.1453, 0.7407, 3.348, 4.162),
-    ("LHipRoll", "LPelvis", "LHip", (0, 0, 0), _X, -0.3794, 0.7905, 3.348, 4.162),
-    ("LHipPitch", "LHip", "LThigh", (0, 0, 0), _Y, -1.5359, 0.4840, 3.023, 6.402),
-    ("LKneePitch", "LThigh", "LTibia", (0, 0, -0.100), _Y, -0.0923, 2.1126, 3.023, 6.402),
-    ("LAnklePitch", "LTibia", "LAnklePitch", (0, 0, -0.1029), _Y, -1.1894, 0.9226, 3.023, 6.402),
-    ("LAnkleRoll", "LAnklePitch", "l_ankle", (0, 0, 0), _X, -0.3978, 0.7690, 3.348, 4.162),
-    ("RHipYawPitch", "torso", "RPelvis", (0, -0.050, -0.085), (0, 0.7071, 0.7071), -1.1453, 0.7407, 3.348, 4.162),
-    ("RHipRoll", "RPelvis", "RHip", (0, 0, 0), _X, -0.7905, 0.3794, 3.348, 4.162),
-    ("RHipPitch", "RHip", "RThigh", (0, 0, 0), _Y, -1.5359, 0.4840, 3.023, 6.402),
-    ("RKneePitch", "RThigh", "RTibia", (0, 0, -0.100), _Y, -0.0923, 2.1126, 3.023, 6.402),
-    ("RAnklePitch", "RTibia", "RAnklePitch", (0, 0, -0.1029), _Y, -1.1863, 0.9320, 3.023, 6.402),
-    ("RAnkleRoll", "RAnklePitch", "r_ankle", (0, 0, 0), _X, -0.7690, 0.3978, 3.348, 4.162),
+    ("LHipYawPitch", "torso", "LPelvis", (0, 0.050, -0.085), (0, 0.7071, -0.7071), -1.1453, 0.7407, 3.348, 4.162, _ROLL),
+    ("LHipRoll", "LPelvis", "LHip", (0, 0, 0), _X, -0.3794, 0.7905, 3.348, 4.162, _ROLL),
+    ("LHipPitch", "LHip", "LThigh", (0, 0, 0), _Y, -1.5359, 0.4840, 3.023, 6.402, _PITCH),
+    ("LKneePitch", "LThigh", "LTibia", (0, 0, -0.100), _Y, -0.0923, 2.1126, 3.023, 6.402, _PITCH),
+    ("LAnklePitch", "LTibia", "LAnklePitch", (0, 0, -0.1029), _Y, -1.1894, 0.9226, 3.023, 6.402, _PITCH),
+    ("LAnkleRoll", "LAnklePitch", "l_ankle", (0, 0, 0), _X, -0.3978, 0.7690, 3.348, 4.162, _ROLL),
+    ("RHipYawPitch", "torso", "RPelvis", (0, -0.050, -0.085), (0, 0.7071, 0.7071), -1.1453, 0.7407, 3.348, 4.162, _ROLL),
+    ("RHipRoll", "RPelvis", "RHip", (0, 0, 0), _X, -0.7905, 0.3794, 3.348, 4.162, _ROLL),
+    ("RHipPitch", "RHip", "RThigh", (0, 0, 0), _Y, -1.5359, 0.4840, 3.023, 6.402, _PITCH),
+    ("RKneePitch", "RThigh", "RTibia", (0, 0, -0.100), _Y, -0.0923, 2.1126, 3.023, 6.402, _PITCH),
+    ("RAnklePitch", "RTibia", "RAnklePitch", (0, 0, -0.1029), _Y, -1.1863, 0.9320, 3.023, 6.402, _PITCH),
+    ("RAnkleRoll", "RAnklePitch", "r_ankle", (0, 0, 0), _X, -0.7690, 0.3978, 3.348, 4.162, _ROLL),
 )
 _FIXED = (
     ("LWrist", "LForeArm", "l_wrist", (0.05595, 0, 0)),

@@ -14,7 +14,7 @@ motor limits, collision primitives, sole boxes). Choices where URDF differs from
 - Welded links (the wrists) are `fixed` joints. The slaved RHipYawPitch stays `revolute`:
   URDF has no joint equality (`<mimic>` is ignored by PyBullet), so the controller drives it
   to LHipYawPitch's command (`gaitgen.playback.transfer`).
-- `effort` = the motor's max torque, `velocity` = its max speed. The servo (kp, damping,
+- `effort` = the servo force limit (`servo_force_limit`), `velocity` = its max speed. The servo (kp, damping,
   armature, friction loss) is not in the file: it lives in the controller, so no engine
   applies it twice.
 """
@@ -27,6 +27,7 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 
 from gaitgen.robots.biped import Biped, Foot, Link, Shape
+from gaitgen.robots.servo import servo_force_limit
 
 
 def urdf(biped: Biped) -> str:
@@ -46,7 +47,7 @@ def urdf(biped: Biped) -> str:
         if not joint.fixed:
             lines.append(f'    <axis xyz="{_v(joint.axis)}"/>')
             lines.append(f'    <limit lower="{joint.lower!r}" upper="{joint.upper!r}" '
-                         f'effort="{joint.max_torque!r}" velocity="{joint.max_speed!r}"/>')
+                         f'effort="{servo_force_limit(joint, biped.servo)!r}" velocity="{joint.max_speed!r}"/>')
         lines.append("  </joint>")
         parts.append("\n".join(lines))
     parts.append("</robot>\n")

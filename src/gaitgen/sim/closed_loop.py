@@ -23,7 +23,7 @@ import numpy as np
 
 from gaitgen.cpg.base import Oscillator
 from gaitgen.robots import RobotModel
-from gaitgen.sim.commands import CommandShaper
+from gaitgen.sim.commands import CommandShaper, scheduled
 from gaitgen.sim.sensors import FSR_CELLS, fsr_key, inertial_key, joint_key, torso_angles
 from gaitgen.sim.state import StateLayout
 from gaitgen.sim.timeline import EpisodeConfig
@@ -85,7 +85,8 @@ class ClosedLoop:
 
     def __init__(self, robot: RobotModel, joint_ids: np.ndarray, cpg: Oscillator, config: EpisodeConfig,
                  sensors: StateSensors, touch, reflex: Reflex | None, first: np.ndarray) -> None:
-        self.robot, self.cpg, self.sensors, self.touch, self.reflex = robot, cpg, sensors, touch, reflex
+        self.robot, self.sensors, self.touch, self.reflex = robot, sensors, touch, reflex
+        self.cpg = scheduled(cpg, config, robot)  # the episode's tau schedule, if any
         self.shaper = CommandShaper(robot, joint_ids, cpg.shape[0], config.settle_s)
         self.ticks, self.tick = config.ticks(robot), 0
         self.values = first  # (population, keys): the readings the next tick is computed from

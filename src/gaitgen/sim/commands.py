@@ -1,5 +1,6 @@
 """How CPG output becomes servo commands, tick by tick; every path (batch, per step, race,
-replay, export) sends the numbers `CommandShaper` makes."""
+replay, export) sends the numbers `CommandShaper` makes, from a CPG whose tau follows the
+episode's schedule (`scheduled`, `EpisodeConfig.tau_factors`)."""
 
 from __future__ import annotations
 
@@ -11,6 +12,66 @@ from gaitgen.cpg import trajectory
 from gaitgen.cpg.base import Oscillator
 from gaitgen.robots import RobotModel
 from gaitgen.sim.timeline import EpisodeConfig, blend_weight
+
+
+class TauScheduled:
+    """A CPG whose tau follows a schedule: before the step after tick t its tau is set to its own
+    tau times `factors[t]` (the last factor after the end), with `set_params(tau=...)` on the
+    running oscillator, so its output bends but never jumps or restarts. Everything else is the
+    wrapped oscillator's (`state()`, `set_params(energy=...)`, ...)."""
+
+    def __init__(self, cpg: Oscillator, factors: np.ndarray) -> None:
+        self.cpg, self.factors = cpg, factors
+        self.tau = np.array(cpg._tau, dtype=float)  # type: ignore[attr-defined]  # each model keeps (population,)
+        self.tick, self._factor = 0, 1.0
+
+    def __getattr__(self, name: str):
+        if name == "cpg":  # not set yet (a copy being built): no recursion
+            raise AttributeError(name)
+        return getattr(self.cpg, name)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.cpg.shape
+
+    def targets(self) -> np.ndarray:
+        return self.cpg.targets()
+
+    def phases(self) -> np.ndarray:
+        return self.cpg.phases()
+
+    def step(self, dt: float, feedback: np.ndarray | None = None) -> None:
+        factor = float(self.factors[min(self.tick, len(self.factors) - 1)])
+        if factor != self._factor:
+            self.cpg.set_params(tau=self.tau * factor)
+            self._factor = factor
+        self.cpg.step(dt, feedback)
+        self.tick += 1
+
+    def reset(self, phase=None) -> None:
+        self.cpg.set_params(tau=self.tau)
+        self.cpg.reset(phase)
+        self.tick, self._factor = 0, 1.0
+
+    def set_params(self, *, tau=None, **levels) -> None:
+        if tau is not None:  # a new own tau: the schedule's factors apply to it from the next step
+            self.tau = np.broadcast_to(np.asarray(tau, dtype=float), self.tau.shape).copy()
+            self.cpg.set_params(tau=self.tau * self._factor)
+        if levels:
+            self.cpg.set_params(**levels)
+
+
+def scheduled(cpg: Oscillator, config: EpisodeConfig, robot: RobotModel) -> Oscillator:
+    """The CPG of an episode: `cpg` itself, or with its tau on the episode's schedule."""
+    factors = config.tau_factor_ticks(robot)
+    if factors is None or isinstance(cpg, TauScheduled):
+        return cpg
+    return TauScheduled(cpg, factors)
+
+
+def cpg_targets(cpg: Oscillator, config: EpisodeConfig, robot: RobotModel) -> np.ndarray:
+    """The CPG's own targets (population, ticks, oscillators) over the episode, on its schedule, not clipped."""
+    return trajectory(scheduled(cpg, config, robot), config.ticks(robot), robot.biped.physics.control_period)
 
 
 class CommandShaper:
@@ -51,6 +112,7 @@ def command_chunks(robot: RobotModel, joint_ids: np.ndarray, cpg: Oscillator, co
     per_chunk = config.chunk_steps(robot) // robot.control_substeps
     dt = robot.biped.physics.control_period
     shaper = CommandShaper(robot, joint_ids, cpg.shape[0], config.settle_s)
+    cpg = scheduled(cpg, config, robot)
     for tick in range(start_tick):
         shaper(tick, cpg.targets())
         cpg.step(dt)

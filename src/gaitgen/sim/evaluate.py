@@ -6,7 +6,8 @@ batched closed loop (`sim.closed_loop`), their reflexes built from the same gene
 `validate` continues the episode of one candidate of the last call to a longer episode
 instead of simulating it again from t = 0: the training episode's steps are kept, and the
 physics goes on from the state its last chunk started from (a test shows both give the same
-numbers).
+numbers). A gait with a [sprint] table runs every episode on its tau schedule
+(`EpisodeConfig.for_gait`); its segments scale with the episode, so its validation runs again.
 """
 
 from __future__ import annotations
@@ -42,7 +43,7 @@ class Evaluator:
     """Scores populations of one gait with one oscillator model on the local thread pool."""
 
     def __init__(self, robot: RobotModel, gait: Gait, oscillator: str, config: EpisodeConfig, workers: int) -> None:
-        self.robot, self.gait, self.config = robot, gait, config
+        self.robot, self.gait, self.config = robot, gait, config.for_gait(gait)
         self.genome = Genome.of(gait, oscillator)
         self.task = Task.for_gait(robot, gait)
         self.joint_ids = robot.joint_ids(gait.joints)
@@ -56,13 +57,17 @@ class Evaluator:
 
     def commands(self, genes: np.ndarray, config: EpisodeConfig | None = None) -> np.ndarray:
         """Every tick's servo commands at once (the engine streams them; this is for plots and tests)."""
-        return np.concatenate(list(self._command_chunks(np.atleast_2d(genes), config or self.config)), axis=1)
+        return np.concatenate(list(self._command_chunks(np.atleast_2d(genes), self._config(config))), axis=1)
+
+    def _config(self, config: EpisodeConfig | None) -> EpisodeConfig:
+        """The timeline an episode runs on: the evaluator's, or the one given, on the gait's tau schedule."""
+        return self.config if config is None else config.for_gait(self.gait)
 
     def _command_chunks(self, genes: np.ndarray, config: EpisodeConfig, start_tick: int = 0):
         return command_chunks(self.robot, self.joint_ids, self.genome.cpg(genes), config, start_tick)
 
     def trajectories(self, genes: np.ndarray, config: EpisodeConfig | None = None, keep_qpos: bool = False) -> Trajectories:
-        config = config or self.config
+        config = self._config(config)
         genes = np.atleast_2d(genes)
         if self.gait.closed_loop:
             params = self.genome.decode(genes)
@@ -83,7 +88,7 @@ class Evaluator:
 
     def __call__(self, genes: np.ndarray, config: EpisodeConfig | None = None) -> Metrics:
         if len(self.worlds) > 1:
-            return self._in_worlds(np.atleast_2d(genes), config or self.config)
+            return self._in_worlds(np.atleast_2d(genes), self._config(config))
         return self.score(self.trajectories(genes, config))
 
     def _in_worlds(self, genes: np.ndarray, config: EpisodeConfig) -> Metrics:
@@ -118,8 +123,8 @@ class Evaluator:
         genes, config, earlier = self._last
         longer = dataclasses.replace(config, episode_s=episode_s)
         row = earlier.rows(np.array([index]))
-        if row.fall_step[0] >= 0 or episode_s < config.episode_s or self.gait.closed_loop:  # run again
-            worlds, self.worlds = self.worlds, ()
+        if row.fall_step[0] >= 0 or episode_s < config.episode_s or self.gait.closed_loop or config.tau_factors:
+            worlds, self.worlds = self.worlds, ()  # run again
             try:
                 return self(genes[index : index + 1], longer)
             finally:

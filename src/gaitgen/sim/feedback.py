@@ -44,7 +44,7 @@ class GaitFeedback:
         if self._contact:
             self._gain = np.asarray(params["feedback.contact.gain"], dtype=float)
             self._phase = np.asarray(params["feedback.contact.phase"], dtype=float)
-            self._mirror = gait.mirror_phase if gait.mirror else 0.0
+            self._mirror = np.asarray(params.get("mirror_phase", gait.mirror_phase), dtype=float) if gait.mirror else 0.0
             self._loads = [index[fsr_key("LFoot", "TotalWeight")], index[fsr_key("RFoot", "TotalWeight")]]
             self._share = np.full(population, 0.5)
             self._error = np.zeros(population)

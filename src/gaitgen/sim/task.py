@@ -17,7 +17,7 @@ from gaitgen.sim.posture import fallen, heading
 FAILED_FITNESS = -1.0  # below any robot that merely fell (those score about 0 or more)
 METRICS = (
     "fitness", "speed_mps", "distance_m", "drift_m", "fell", "fall_time_s", "standing_s",
-    "heading_change_rad", "height_oscillation_m", "energy_j", "cost_of_transport",
+    "heading_change_rad", "yaw_rate_rps", "height_oscillation_m", "energy_j", "cost_of_transport",
 )
 FORWARD = (1.0, 0.0)
 
@@ -34,6 +34,7 @@ class Metrics:
     fall_time_s: np.ndarray
     standing_s: np.ndarray
     heading_change_rad: np.ndarray
+    yaw_rate_rps: np.ndarray
     height_oscillation_m: np.ndarray
     energy_j: np.ndarray
     cost_of_transport: np.ndarray
@@ -56,23 +57,27 @@ class Metrics:
 
 @dataclass(frozen=True)
 class Task:
-    """Walk along `target`; F = (d_target - 0.5 |d_side| - heading_weight |turn|) * t_standing / T."""
+    """Walk along `target`: F = (d_target - 0.5 |d_side| - heading_weight |turn|) * t_standing / T;
+    or, for a turning gait (`turn` +1 left, -1 right), F = (turn x yaw - drift_weight |d|) * t_standing / T."""
 
     target: np.ndarray  # unit (x, y) direction on the floor
     mass_kg: float
     stand_height: float
     heading_weight: float = 0.0  # m per radian of heading change (0: the thesis' fitness)
     gravity: float = 9.81
+    turn: float = 0.0  # +1: scored on turning left, -1 right, 0: on travel along target
+    drift_weight: float = 0.0  # a turning gait's penalty, rad per m of travel
 
     @classmethod
-    def of(cls, robot: RobotModel, target=FORWARD, heading_weight: float = 0.0) -> Task:
+    def of(cls, robot: RobotModel, target=FORWARD, heading_weight: float = 0.0, turn: float = 0.0,
+           drift_weight: float = 0.0) -> Task:
         direction = np.asarray(target, dtype=float)
         return cls(direction / np.linalg.norm(direction), float(mujoco.mj_getTotalmass(robot.model)),
-                   robot.stand_height, heading_weight, float(-robot.model.opt.gravity[2]))
+                   robot.stand_height, heading_weight, float(-robot.model.opt.gravity[2]), turn, drift_weight)
 
     @classmethod
     def for_gait(cls, robot: RobotModel, gait) -> Task:
-        return cls.of(robot, gait.target, gait.heading_weight)
+        return cls.of(robot, gait.target, gait.heading_weight, gait.turn, gait.drift_weight)
 
     def fallen(self, height: np.ndarray, quat: np.ndarray) -> np.ndarray:
         return fallen(height, quat, self.stand_height)
@@ -99,8 +104,12 @@ class Task:
         d_side = displacement @ side
         standing = np.clip((last + 1 - traj.settle_steps) * dt, 0.0, episode)
         standing = np.where(fell, standing, episode)
-        turn = np.angle(np.exp(1j * (heading(final[:, 3:7]) - heading(start[3:7]))))
-        fitness = (d_target - 0.5 * np.abs(d_side) - self.heading_weight * np.abs(turn)) * standing / episode
+        turn = _heading_change(traj.torso, end, start)
+        travelled = np.linalg.norm(displacement, axis=1)
+        if self.turn:
+            fitness = (self.turn * turn - self.drift_weight * travelled) * standing / episode
+        else:
+            fitness = (d_target - 0.5 * np.abs(d_side) - self.heading_weight * np.abs(turn)) * standing / episode
         failed = np.array([f is not None for f in traj.failure])
         fitness = np.where(failed, FAILED_FITNESS, fitness)
 
@@ -111,7 +120,6 @@ class Task:
         mean_height = np.nansum(height, axis=1) / np.maximum(counted, 1)
         oscillation = np.sqrt(np.nansum((height - mean_height[:, None]) ** 2, axis=1) / np.maximum(counted, 1))
         energy = (traj.power * in_episode).sum(axis=1) * dt
-        travelled = np.linalg.norm(displacement, axis=1)
         return Metrics(
             fitness=fitness,
             speed_mps=np.where(standing > 0, d_target / np.maximum(standing, dt), 0.0),
@@ -121,11 +129,24 @@ class Task:
             fall_time_s=np.where(fell, np.maximum((traj.fall_step + 1 - traj.settle_steps) * dt, 0.0), np.nan),
             standing_s=standing,
             heading_change_rad=turn,
+            yaw_rate_rps=np.where(standing > 0, turn / np.maximum(standing, dt), 0.0),
             height_oscillation_m=np.nan_to_num(oscillation),
             energy_j=energy,
             cost_of_transport=energy / (self.mass_kg * self.gravity * np.maximum(travelled, 1e-3)),
             failure=tuple(traj.failure),
         )
+
+
+def _heading_change(torso: np.ndarray, end: np.ndarray, start: np.ndarray) -> np.ndarray:
+    """The torso's heading change from the reset pose to step `end`, unwrapped: a turning gait
+    passes pi, which the end pose alone cannot tell from a small turn the other way."""
+    steps = torso.shape[1]
+    quat = torso[:, :, 3:7]
+    finite = np.isfinite(quat).all(axis=2)
+    last = np.maximum.accumulate(np.where(finite, np.arange(steps)[None, :], 0), axis=1)  # hold the last finite
+    held = np.take_along_axis(quat, last[:, :, None], axis=1)
+    yaw = np.unwrap(np.concatenate([np.full((len(torso), 1), heading(start[3:7])), heading(held)], axis=1), axis=1)
+    return yaw[np.arange(len(torso)), end + 1] - yaw[:, 0]
 
 
 def _last_finite(torso: np.ndarray, last: np.ndarray) -> np.ndarray:

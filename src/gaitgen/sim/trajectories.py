@@ -119,7 +119,7 @@ class Recorder:
         keep = np.arange(n)[None, :] <= first[:, None]
         joint_q = qpos[:, :, robot.qpos_index]
         joint_v = qvel[:, :, robot.qvel_index]
-        torque = np.clip(robot.servo_kp * (control - joint_q), -robot.max_torque, robot.max_torque)
+        torque = np.clip(robot.servo_kp * (control - joint_q), -robot.force_limit, robot.force_limit)
         power = np.abs(torque * joint_v).sum(axis=2)
         result.torso[rows, c0 : c0 + n] = np.where(keep[:, :, None], qpos[:, :, :7], np.nan)
         result.power[rows, c0 : c0 + n] = np.where(keep & stops.sane, np.nan_to_num(power), 0.0)
