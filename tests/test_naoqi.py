@@ -294,3 +294,20 @@ def test_bad_urls_and_a_hung_robot(sim) -> None:
     finally:
         sim.proc.send_signal(signal.SIGCONT)
     assert done.returncode == 1 and "did not answer" in done.stderr, done.stderr
+
+
+def test_naoqi_sim_films_the_robot_when_asked(tmp_path) -> None:
+    video = tmp_path / "served.mp4"
+    done = subprocess.run(gaitgen("naoqi-sim", "--listen", f"tcp://127.0.0.1:{free_port()}", "--seconds", "2",
+                                  "--video", str(video), "--json"), capture_output=True, text=True, env=ENV,
+                          cwd=ROOT, timeout=120)
+    assert done.returncode == 0, done.stderr
+    summary = json.loads(done.stdout.strip().splitlines()[-1])
+    assert summary["video"] == str(video) and summary["video_frames"] == 50  # 2 s at 25 frames/s
+    import imageio.v3 as iio
+
+    film = iio.imread(video)
+    assert film.shape[0] == 50 and film.std() > 5  # real pictures, not a blank canvas
+    bad = subprocess.run(gaitgen("naoqi-sim", "--video", str(tmp_path / "served.avi")), capture_output=True,
+                         text=True, env=ENV, cwd=ROOT, timeout=60)
+    assert bad.returncode == 2 and "--video must end in .mp4" in bad.stderr and not (tmp_path / "served.avi").exists()

@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from gaitgen.cli.playback import output
 from gaitgen.cli.support import command, emit, print_pairs
 from gaitgen.errors import UsageError
 from gaitgen.options import positive
@@ -29,11 +30,13 @@ def cmd_naoqi_sim(args: argparse.Namespace) -> None:
     from gaitgen.robots import load
 
     summary = serve(load(), args.listen, args.seconds, lambda url: print(f"READY {url}", flush=True),
-                    tuple(args.hide_key))
+                    tuple(args.hide_key), args.video)
 
     def human(s: dict[str, Any]) -> None:
         print(f"served {s['seconds']:g} s at {s['url']}: {s['ticks']} ticks, {s['late_ticks']} late (> 5 ms), "
               f"worst {s['worst_lateness_ms']:.1f} ms; {'fell' if s['fell'] else 'did not fall'}")
+        if "video" in s:
+            print(f"wrote {s['video']} ({s['video_frames']} frames)")
 
     emit(summary, args.json, human)
     # libqi's threads can abort the interpreter's teardown ("terminate called without an active
@@ -50,6 +53,8 @@ def _add_naoqi_sim(sub: argparse._SubParsersAction) -> None:
                         help="where to listen (default tcp://127.0.0.1:9559, NAOqi's port)")
     parser.add_argument("--seconds", type=positive(float, "--seconds"), default=None,
                         help="stop after this many seconds (default: until Ctrl-C / SIGTERM)")
+    parser.add_argument("--video", metavar="PATH.mp4", type=output("--video", ".mp4"),
+                        help="film the robot (a camera that follows it, 25 frames/s), written when serving ends")
     parser.add_argument("--hide-key", action="append", default=[], metavar="KEY",
                         help="answer this ALMemory key as unknown, as a robot without that sensor (repeatable; "
                              "to test a deploy's sensor check)")

@@ -19,12 +19,14 @@ from __future__ import annotations
 import signal
 import threading
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 import qi
 
 from gaitgen.errors import UsageError
+from gaitgen.playback.render import VIDEO_FPS, frame_stride, frames, save_video
 from gaitgen.robot.names import BodyNames, NaoqiError, check_url, plain, values
 from gaitgen.robot.simulator import SimNao
 from gaitgen.robots import RobotModel
@@ -188,10 +190,16 @@ class ALMemory(_Service):
 
 
 def serve(robot: RobotModel, url: str, seconds: float | None, on_ready: Callable[[str], None],
-          hidden: tuple[str, ...] = ()) -> dict[str, Any]:
-    """Serve the simulated Nao at `url` until SIGINT/SIGTERM (or `seconds`); the run's figures."""
+          hidden: tuple[str, ...] = (), video: Path | None = None) -> dict[str, Any]:
+    """Serve the simulated Nao at `url` until SIGINT/SIGTERM (or `seconds`); the run's figures.
+
+    With `video`, the physics thread keeps a qpos at the video's frame rate (a copy, nothing
+    more, so the real-time clock does not notice) and the film is rendered after the serving.
+    """
     check_url(url)
     sim = SimNao(robot)
+    if video is not None:
+        sim.film, sim.film_every = [], frame_stride(sim.period)
     session = qi.Session()
     try:
         session.listenStandalone(url)
@@ -217,5 +225,8 @@ def serve(robot: RobotModel, url: str, seconds: float | None, on_ready: Callable
         session.close()
         for sg, handler in previous.items():
             signal.signal(sg, handler)
-    return {"url": url, "seconds": round(sim.time_s, 3), **sim.timing(), "fell": sim.fell,
-            "motion_calls": len([c for c in calls if not c.startswith("ALMemory.")])}
+    summary = {"url": url, "seconds": round(sim.time_s, 3), **sim.timing(), "fell": sim.fell,
+               "motion_calls": len([c for c in calls if not c.startswith("ALMemory.")])}
+    if video is not None:
+        summary.update(video=str(video), video_frames=save_video(frames(robot, sim.film), video, VIDEO_FPS))
+    return summary

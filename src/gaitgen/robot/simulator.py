@@ -85,6 +85,8 @@ class SimNao:
         self.worst_lateness_s = self.worst_at_s = 0.0
         self.fell = False
         self.fallen_now = False
+        self.film: list[np.ndarray] | None = None  # qpos every `film_every` ticks, for --video
+        self.film_every = 1
         self.set_stiffness(np.arange(nu), np.ones(nu))
         self._read()
 
@@ -161,6 +163,8 @@ class SimNao:
         for _ in range(self.substeps):
             mujoco.mj_step(self.model, self.data)
         self.ticks += 1
+        if self.film is not None and self.ticks % self.film_every == 0:
+            self.film.append(self.data.qpos.copy())
         self._read()
         self.tasks = [t for t in self.tasks if t not in ends]
         return [t.on_done for t in ends if t.on_done is not None]
