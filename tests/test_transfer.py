@@ -179,3 +179,10 @@ def test_transfer_runs_a_closed_loop_gait_on_pybullets_sensors(robot) -> None:
         assert moved > 1e-4
     finally:
         world.close()
+
+
+def test_a_turning_gait_transfers_on_its_yaw_rate(capsys) -> None:
+    assert main(["transfer", "turn-left", "--engine", "pybullet", "--seconds", "1", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["ratio_of"] == "yaw_rate_rps" and out["mujoco"]["yaw_rate_rps"] > 0.3
+    assert out["speed_ratio"] == pytest.approx(out["pybullet"]["yaw_rate_rps"] / out["mujoco"]["yaw_rate_rps"])

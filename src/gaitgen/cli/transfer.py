@@ -37,7 +37,8 @@ def cmd_transfer(args: argparse.Namespace) -> None:
             print(f"{engine:<9}  {row['speed_mps']:>11.3f}  {row['distance_m']:>12.3f}  {row['drift_m']:>9.3f}  "
                   f"{row['heading_change_rad']:>+13.2f}  {fall}")
         ratio = s["speed_ratio"]
-        print(f"speed ratio {s['engine']} / mujoco: " + ("n/a (no MuJoCo speed)" if ratio is None else f"{ratio:.2f}"))
+        what = "yaw rate" if s["ratio_of"] == "yaw_rate_rps" else "speed"
+        print(f"{what} ratio {s['engine']} / mujoco: " + (f"n/a (no MuJoCo {what})" if ratio is None else f"{ratio:.2f}"))
 
     emit(summary, args.json, human)
 

@@ -65,7 +65,8 @@ pb = _quiet_import()
 SOLVER_ITERATIONS = 400
 SLAVE_ERP = 0.8  # the slaved joint's angle error corrected per step (0: velocities only, it then lags)
 SETTLE_S = 3.0  # hold the stand pose first, as `compile_robot` settles MuJoCo's stand keyframe
-REPORTED = ("speed_mps", "distance_m", "drift_m", "fell", "fall_time_s", "heading_change_rad", "failure")
+REPORTED = ("speed_mps", "distance_m", "drift_m", "fell", "fall_time_s", "heading_change_rad", "yaw_rate_rps",
+            "failure")
 _FLOOR, _BODY, _LEFT, _RIGHT = 1, 2, 4, 8  # collision group bits
 
 
@@ -274,5 +275,6 @@ def transfer(result: Result, seconds: float) -> dict:
     mujoco_metrics, _ = replay(result, seconds)
     pybullet_metrics, _ = run_pybullet(result, seconds)
     mj, bullet = engine_row(mujoco_metrics), engine_row(pybullet_metrics)
-    ratio = bullet["speed_mps"] / mj["speed_mps"] if mj["speed_mps"] != 0 else None
-    return {"mujoco": mj, "pybullet": bullet, "speed_ratio": ratio}
+    figure = "yaw_rate_rps" if result.gait.turn else "speed_mps"  # what the gait is scored on
+    ratio = bullet[figure] / mj[figure] if mj[figure] != 0 else None
+    return {"mujoco": mj, "pybullet": bullet, "ratio_of": figure, "speed_ratio": ratio}
