@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import shutil
 from pathlib import Path
 
 import mujoco
@@ -149,6 +150,16 @@ def test_robustness_json_has_the_suite_s_figures(tmp_path, capsys) -> None:
     assert 0 < s["max_push_Ns"]["front"] < 3
     assert {p.name for p in out.iterdir()} == {"push.png", "cases.csv", "robustness.json"}
     assert (out / "cases.csv").read_text().count("\n") == s["total"] + 1
+    # gaitgen report: the suite as a section, alone or beside the run it belongs to
+    run = tmp_path / "run"
+    run.mkdir()
+    shutil.copy(WALK, run / "best.json")
+    shutil.copytree(out, run / "robustness")
+    for directory in (out, run):
+        assert main(["report", str(directory), "--out", str(tmp_path / "page.html")]) == 0
+        page = (tmp_path / "page.html").read_text()
+        assert "<h2>Robustness</h2>" in page and f"{s['survived']} of {s['total']} cases" in page
+        assert f'data-key="robustness.max push front (N s)">{s["max_push_Ns"]["front"]:g}' in page
 
 
 @pytest.mark.parametrize("argv, words", [

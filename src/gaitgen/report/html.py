@@ -17,6 +17,7 @@ from __future__ import annotations
 import base64
 import csv
 import html
+import json
 import os
 import tomllib
 from dataclasses import dataclass
@@ -98,6 +99,9 @@ def _run_page(directory: Path, page_path: Path) -> Page:
     joints, caption = _joint_plot(directory / "best.json")
     sections.append("<h2>CPG command and joint angle</h2>" + _figure(joints, caption))
     images += 1
+    if (directory / "robustness" / "robustness.json").is_file():
+        sections.append(_robustness_section(directory / "robustness"))
+        images += 1
     videos = sorted(directory.glob("*.mp4"))
     if videos:
         sections.append("<h2>Video</h2>" + "".join(_video(v, page_path) for v in videos))
@@ -138,6 +142,22 @@ def _joint_plot(result_path: Path) -> tuple[bytes, str]:
     return png_bytes(fig, dpi=100), caption
 
 
+def _robustness_section(directory: Path) -> str:
+    """`gaitgen robustness`'s figures (its robustness.json and push.png in `directory`): what a
+    run's walk survives, beside how it walks (`gaitgen robustness DIR/best.json --out DIR/robustness`)."""
+    suite = json.loads((directory / "robustness.json").read_text())
+    summary = {"survived": f"{suite['survived']} of {suite['total']} cases ({_number(suite['seconds'])} s each)",
+               "nominal distance (m)": suite["nominal_distance_m"], "max bump (m)": suite["max_bump_m"],
+               **{f"max push {side} (N s)": value for side, value in suite["max_push_Ns"].items()},
+               **{f"max slope {side} (deg)": value for side, value in suite["max_slope_deg"].items()},
+               "friction": suite["friction_range"], "mass": suite["mass_range"],
+               "servo gain": suite["servo_gain_range"], "max delay (ms)": suite["max_delay_ms"]}
+    parts = ["<h2>Robustness</h2>", _pairs_table(summary, key_prefix="robustness")]
+    if (directory / "push.png").is_file():
+        parts.append(_figure((directory / "push.png").read_bytes(), "largest push survived at all four phases, by direction"))
+    return "".join(parts)
+
+
 # --- an experiment ----------------------------------------------------------------------------
 
 def _experiment_page(directory: Path, page_path: Path) -> Page:
@@ -147,6 +167,9 @@ def _experiment_page(directory: Path, page_path: Path) -> Page:
     if not (pictures or tables or videos):
         raise UsageError(f"report: {directory} holds no best.json (a run) and no PNG, CSV or MP4 files (an experiment)")
     sections = []
+    if (directory / "robustness.json").is_file():  # a `gaitgen robustness --out` directory: its push plot is in the section
+        sections.append(_robustness_section(directory))
+        pictures = [p for p in pictures if p != directory / "push.png"]
     if pictures:
         sections.append("<h2>Figures</h2>" + "".join(
             _figure(p.read_bytes(), str(p.relative_to(directory))) for p in pictures))
