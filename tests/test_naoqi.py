@@ -118,7 +118,7 @@ def test_sigint_fades_out_and_crouches(fresh) -> None:
     finally:
         if deploy.poll() is None:
             deploy.kill()
-    assert deploy.returncode == 130, err  # interrupted: 130, the gait stopped softly first
+    assert deploy.returncode == 130, (out, err)  # interrupted: 130, the gait stopped softly first
     run = json.loads(out)
     assert run["stopped_by"] == "signal" and not run["fell"]
     assert 2.5 < run["seconds"] < 6.0
@@ -311,3 +311,21 @@ def test_naoqi_sim_films_the_robot_when_asked(tmp_path) -> None:
     bad = subprocess.run(gaitgen("naoqi-sim", "--video", str(tmp_path / "served.avi")), capture_output=True,
                          text=True, env=ENV, cwd=ROOT, timeout=60)
     assert bad.returncode == 2 and "--video must end in .mp4" in bad.stderr and not (tmp_path / "served.avi").exists()
+
+
+def test_deploy_drives_a_schedule_with_the_drive_controller(fresh) -> None:
+    """`gaitgen deploy --schedule`: the `Driver` that `gaitgen drive` simulates, one command a tick on the robot."""
+    nao = fresh
+    done = subprocess.run(gaitgen("deploy", "--schedule", "0:forward 4:stop", "--url", nao.url, "--seconds", "7",
+                                  "--json"), capture_output=True, text=True, env=ENV, cwd=ROOT, timeout=60)
+    calls = nao.calls()
+    served = nao.stop()
+    assert done.returncode == 0, done.stderr
+    run = json.loads(done.stdout)
+    assert run["gait"] == "drive" and not run["fell"] and not served["fell"]
+    assert run["stopped_by"] == "time" and calls.count("setAngles") == run["ticks"] >= 700
+    assert run["distance_m"] > 0.8  # 4 s of the shipped forward walk (about 0.45 m/s once faded in)
+    assert abs(run["distance_after_stop_m"] - run["distance_m"]) < 0.1  # it had stopped: the schedule's stop at 4 s
+    both = subprocess.run(gaitgen("deploy", "frontal", "--schedule", "0:forward", "--url", nao.url),
+                          capture_output=True, text=True, env=ENV, cwd=ROOT, timeout=60)
+    assert both.returncode == 2 and "either RESULT.json or --schedule" in both.stderr

@@ -79,7 +79,7 @@ def _cell(value: float | None, width: int) -> str:
 def add_commands(sub: argparse._SubParsersAction) -> None:
     parser = command(sub, "drive", "one robot, one CPG that never restarts, walking a schedule of commands "
                                    "(forward, left, right, turns, stop), each switch a continuous morph: 1 s, a stop 2.5 s, "
-                                   "a change of gait 3.5 s (a stop, then the new gait fades in)", cmd_drive)
+                                   "a change of gait 3 s (a stop, then the new gait fades in)", cmd_drive)
     parser.add_argument("schedule", metavar="SCHEDULE", type=_schedule, help=SCHEDULE_HELP)
     parser.add_argument("--seconds", type=positive(float, "--seconds"), default=None,
                         help="length of the run (default: the last segment's start + 6 s); every segment must "

@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from gaitgen.cli.drive import _schedule
 from gaitgen.cli.playback import output
 from gaitgen.cli.support import command, emit, print_pairs
 from gaitgen.errors import UsageError
@@ -66,7 +67,15 @@ def cmd_deploy(args: argparse.Namespace) -> None:
     from gaitgen.robots import load
 
     robot = load()
-    plan = make_plan(robot, read_result(Path(args.result)), args.seconds)
+    if (args.result is None) == (args.schedule is None):
+        raise UsageError("deploy needs either RESULT.json or --schedule SCHEDULE (not both)")
+    if args.schedule is not None:
+        plan = _schedule_plan(robot, args)
+        if args.dry_run:
+            emit(plan.summary, args.json, print_pairs)
+            return
+    else:
+        plan = make_plan(robot, read_result(Path(args.result)), 10.0 if args.seconds is None else args.seconds)
     if args.dry_run:
         if args.json:
             emit(plan.summary(), True, print_pairs)
@@ -94,13 +103,30 @@ def cmd_deploy(args: argparse.Namespace) -> None:
         raise Interrupted("interrupted: the gait was faded out and the robot crouched (rest)")
 
 
+def _schedule_plan(robot, args: argparse.Namespace):
+    """A `gaitgen drive` schedule as deploy's tick source: the same Driver `drive` simulates."""
+    from gaitgen.playback.drive import schedule_source, shipped_speed_maps
+    from gaitgen.playback.schedule import check_length, default_seconds
+
+    segments = args.schedule
+    seconds = args.seconds if args.seconds is not None else default_seconds(segments)
+    check_length(segments, seconds)
+    speeds = shipped_speed_maps(robot, list(dict.fromkeys(s.command for s in segments if s.speed is not None)))
+    source = schedule_source(robot, segments, seconds, speeds)
+    source.summary = {"schedule": [{"at": s.at, "command": s.command, "speed": s.speed} for s in segments],
+                      "seconds": seconds, "joints": source.joints, "tick_s": source.dt}
+    return source
+
+
 def _add_deploy(sub: argparse._SubParsersAction) -> None:
     parser = command(sub, "deploy", "run a result's gait on a Nao (or naoqi-sim) over NAOqi", cmd_deploy)
-    parser.add_argument("result", metavar="RESULT.json")
+    parser.add_argument("result", metavar="RESULT.json", nargs="?", help="a result (or a shipped result's name)")
+    parser.add_argument("--schedule", metavar="SCHEDULE", type=_schedule, default=None,
+                        help="instead of a result: a `gaitgen drive` schedule, driven by the same controller")
     parser.add_argument("--url", default="tcp://127.0.0.1:9559", metavar="tcp://HOST:PORT",
                         help="the robot's NAOqi (default tcp://127.0.0.1:9559)")
-    parser.add_argument("--seconds", type=positive(float, "--seconds"), default=10.0,
-                        help="seconds of gait after its settle (default 10)")
+    parser.add_argument("--seconds", type=positive(float, "--seconds"), default=None,
+                        help="seconds of gait after its settle (default 10; a schedule: its last start + 6 s)")
     parser.add_argument("--dry-run", action="store_true", help="check and print the plan; send nothing")
     parser.add_argument("--timeout", type=positive(float, "--timeout"), default=2.0,
                         help="seconds a robot may take to answer a call before it counts as lost (default 2)")

@@ -20,7 +20,6 @@ shipped now (a stored map would go stale without a word whenever a result is reg
 from __future__ import annotations
 
 import dataclasses
-
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 
@@ -28,12 +27,13 @@ import numpy as np
 
 from gaitgen.cpg import LimitCycle
 from gaitgen.playback.schedule import Segment, drive_commands
-from gaitgen.playback.steer import KNOBS, STOP, Block, Driver, SpeedMap
+from gaitgen.playback.steer import KNOBS, MORPH_S, POSTURE_S, STOP, Block, Driver, SpeedMap
 from gaitgen.results import Result
 from gaitgen.robots import RobotModel
 from gaitgen.sim.commands import command_chunks
 from gaitgen.sim.engine import Engine
 from gaitgen.sim.posture import heading
+from gaitgen.sim.sensors import inertial_key
 from gaitgen.sim.task import Task
 from gaitgen.sim.timeline import EpisodeConfig
 from gaitgen.sim.trajectories import Trajectories
@@ -62,20 +62,55 @@ class DriveRun:
         return [s.at for s in self.segments[1:]] + [self.seconds]
 
 
+class ScheduleSource:
+    """A Driver on its plan {tick: (command, speed)}, one servo vector a tick: what `gaitgen drive`
+    simulates and what `gaitgen deploy --schedule` sends a robot (`robot.deploy`'s tick source)."""
+
+    name, closed_loop, direction = "drive", False, np.array([1.0, 0.0])
+    keys = [inertial_key("AngleX"), inertial_key("AngleY")]  # the deploy's fall check; drive reads no sensor
+
+    def __init__(self, robot: RobotModel, driver: Driver, plan: dict[int, tuple[str, float | None]],
+                 seconds: float) -> None:
+        self.robot, self.driver, self.plan = robot, driver, plan
+        self.dt = robot.biped.physics.control_period
+        self.ticks = int(round(seconds / self.dt))
+        self.stand, self.joints = robot.stand_ctrl.copy(), list(driver.joints)
+
+    def command(self, k: int, readings: np.ndarray | None = None) -> np.ndarray:
+        if k in self.plan:
+            self.driver.command(*self.plan[k])
+        return self.driver.step()
+
+    def stop(self) -> float:
+        """`stop`: the posture to the stand pose, then the swing out; how long that takes (s)."""
+        self.driver.command(STOP)
+        return POSTURE_S + MORPH_S
+
+
+def schedule_source(robot: RobotModel, segments: tuple[Segment, ...], seconds: float,
+                    speeds: dict[str, SpeedMap]) -> ScheduleSource:
+    """The schedule's source; every speed is checked against its map before anything runs."""
+    for segment in segments:
+        if segment.speed is not None:
+            speeds[segment.command].scale(segment.speed)  # refuses a speed outside the shipped range
+    dt = robot.biped.physics.control_period
+    plan = {int(round(s.at / dt)): (s.command, s.speed) for s in segments}
+    return ScheduleSource(robot, Driver(robot, drive_commands(), speeds), plan, seconds)
+
+
 def run_driver(robot: RobotModel, driver: Driver, plan: dict[int, tuple[str, float | None]], seconds: float,
                keep_qpos: bool = False) -> Trajectories:
     """The driver given its plan {tick: (command, speed)}, its commands streamed into the engine chunk by chunk."""
     config = EpisodeConfig(episode_s=seconds, settle_s=0.0)  # the driver starts at the stand pose itself
     per_chunk = config.chunk_steps(robot) // robot.control_substeps
+    source = ScheduleSource(robot, driver, plan, seconds)
 
     def chunks() -> Iterator[np.ndarray]:
         ticks = config.ticks(robot)
         for t0 in range(0, ticks, per_chunk):
             out = np.empty((1, min(per_chunk, ticks - t0), robot.model.nu))
             for k in range(out.shape[1]):
-                if t0 + k in plan:
-                    driver.command(*plan[t0 + k])
-                out[0, k] = driver.step()
+                out[0, k] = source.command(t0 + k)
             yield out
 
     with Engine(robot, 1) as engine:
@@ -149,15 +184,9 @@ def monotone(name: str, knob: str, scales: np.ndarray, speeds: np.ndarray) -> Sp
 def drive(robot: RobotModel, segments: tuple[Segment, ...], seconds: float, speeds: dict[str, SpeedMap],
           keep_qpos: bool = False) -> DriveRun:
     """Walk the schedule for `seconds`; every speed is checked against its map before anything runs."""
-    commands = drive_commands()
-    driver = Driver(robot, commands, speeds)
-    dt = robot.biped.physics.control_period
-    for segment in segments:
-        if segment.speed is not None:
-            speeds[segment.command].scale(segment.speed)  # refuses a speed outside the shipped range
-    plan = {int(round(s.at / dt)): (s.command, s.speed) for s in segments}
-    traj = run_driver(robot, driver, plan, seconds, keep_qpos)
-    return DriveRun(segments, seconds, traj, commands, speeds)
+    source = schedule_source(robot, segments, seconds, speeds)
+    traj = run_driver(robot, source.driver, source.plan, seconds, keep_qpos)
+    return DriveRun(segments, seconds, traj, drive_commands(), speeds)
 
 
 # --- measurements ------------------------------------------------------------------------------

@@ -51,6 +51,26 @@ def sensor_keys(plan: Plan) -> list[str]:
     return ANGLES + [key for key in feedback_keys(plan.result.gait) if key not in ANGLES]
 
 
+class GaitSource:
+    """A result's gait, tick by tick (`live.LiveGait`): what a deploy of RESULT.json sends."""
+
+    def __init__(self, plan: Plan) -> None:
+        gait = plan.result.gait
+        self.name, self.closed_loop, self.direction = gait.name, gait.closed_loop, gait.target_direction
+        self.robot, self.dt, self.ticks, self.stand = plan.robot, plan.dt, len(plan.commands), plan.stand
+        self.keys, self.joints = sensor_keys(plan), list(sent_joints(gait))
+        self.live = LiveGait(plan.result, plan.robot, plan.config, tuple(self.keys))
+        self.kind = plan.result.oscillator
+
+    def command(self, k: int, readings: np.ndarray) -> np.ndarray:
+        return self.live.command(k, readings)
+
+    def stop(self) -> float:
+        """Start the soft stop; how long it takes (s)."""
+        fade_out(self.live.cpg, self.kind)
+        return FADE_S
+
+
 def check_robot(link: Link, plan: Plan) -> None:
     """The pre-motion checks that need the robot (no motion call)."""
     try:
@@ -60,7 +80,7 @@ def check_robot(link: Link, plan: Plan) -> None:
     missing = [j for j in plan.robot.joint_names if j not in body]
     if missing:
         raise UsageError(f"the robot at {link.url} has no joint(s) {', '.join(missing)}; refused")
-    keys = sensor_keys(plan)
+    keys = plan.keys
     try:
         readings = link.call(link.memory, "getListData", keys)
         unserved = [key for key, value in zip(keys, readings) if not isinstance(value, (int, float))]
@@ -69,7 +89,7 @@ def check_robot(link: Link, plan: Plan) -> None:
         if not unserved:
             raise UsageError(f"the robot at {link.url} refused a check: {refused}") from None
     if unserved:
-        reader = f"gait {plan.result.gait.name}'s feedback and the fall check read" if len(keys) > 2 else \
+        reader = f"gait {plan.name}'s feedback and the fall check read" if len(keys) > 2 else \
             "the fall check reads"
         raise UsageError(f"the robot at {link.url} does not serve the ALMemory key(s) {', '.join(unserved)}, "
                          f"which {reader}; refused")
@@ -111,7 +131,10 @@ class _Signals:
             signal.signal(sg, handler)
 
 
-def deploy(plan: Plan, url: str, timeout: float) -> dict[str, Any]:
+def deploy(plan: Plan | Any, url: str, timeout: float) -> dict[str, Any]:
+    """Deploy a result's plan, or a tick source with the same few attributes (`GaitSource`'s: a
+    `gaitgen drive` schedule's is `playback.steer.ScheduleSource`)."""
+    plan = GaitSource(plan) if isinstance(plan, Plan) else plan
     link = Link(url, timeout)
     try:
         check_robot(link, plan)
@@ -123,11 +146,11 @@ def deploy(plan: Plan, url: str, timeout: float) -> dict[str, Any]:
         link.close()
 
 
-def _run(link: Link, plan: Plan, signals: _Signals) -> dict[str, Any]:
+def _run(link: Link, plan: GaitSource, signals: _Signals) -> dict[str, Any]:
     motion, robot = link.motion, plan.robot
-    summary: dict[str, Any] = {"url": link.url, "gait": plan.result.gait.name, "distance_m": 0.0, "seconds": 0.0,
+    summary: dict[str, Any] = {"url": link.url, "gait": plan.name, "distance_m": 0.0, "seconds": 0.0,
                                "fell": False, "stopped_by": None, "ticks": 0, "late_ticks": 0,
-                               "worst_lateness_ms": 0.0, "closed_loop": plan.result.gait.closed_loop}
+                               "worst_lateness_ms": 0.0, "closed_loop": plan.closed_loop}
     link.call(motion, "wakeUp", extra_s=WAKE_WAIT_S)
     names = list(robot.joint_names)
     stand = [[float(a)] for a in plan.stand]
@@ -138,10 +161,9 @@ def _run(link: Link, plan: Plan, signals: _Signals) -> dict[str, Any]:
         link.call(motion, "rest", extra_s=REST_WAIT_S)
         return summary
     start = link.call(motion, "getRobotPosition", True)
-    keys, joints = sensor_keys(plan), list(sent_joints(plan.result.gait))
-    gait, sent = LiveGait(plan.result, robot, plan.config, tuple(keys)), robot.joint_ids(joints)
-    cpg = gait.cpg
-    dt, ticks = plan.dt, len(plan.commands)
+    keys, joints = plan.keys, plan.joints
+    sent = robot.joint_ids(joints)
+    dt, ticks = plan.dt, plan.ticks
     pending, fade_end, worst, late = None, None, 0.0, 0
     t0 = time.perf_counter()
     k = 0
@@ -157,8 +179,7 @@ def _run(link: Link, plan: Plan, signals: _Signals) -> dict[str, Any]:
             summary["stopped_by"] = "signal" if signals.count else "time"
             summary["distance_m"] = _distance(link, plan, start)
             summary["seconds"] = round(now - t0, 3)
-            fade_out(cpg, plan.result.oscillator)
-            fade_end = k + int(round(FADE_S / dt))
+            fade_end = k + int(round(plan.stop() / dt))
         if fade_end is not None and (k >= fade_end or signals.count > 1):
             break
         readings = np.array(link.call(link.memory, "getListData", keys), dtype=float)
@@ -166,7 +187,7 @@ def _run(link: Link, plan: Plan, signals: _Signals) -> dict[str, Any]:
             summary.update(fell=True, stopped_by="fall", seconds=round(time.perf_counter() - t0, 3))
             summary["distance_m"] = _distance(link, plan, start)
             break
-        command = gait.command(k, readings)[sent]
+        command = plan.command(k, readings)[sent]
         if pending is not None:
             link.wait(pending, "setAngles")
         pending = link.send(motion, "setAngles", joints, [float(v) for v in command], 1.0)
@@ -179,10 +200,10 @@ def _run(link: Link, plan: Plan, signals: _Signals) -> dict[str, Any]:
     return summary
 
 
-def _distance(link: Link, plan: Plan, start: list[float]) -> float:
+def _distance(link: Link, plan: GaitSource, start: list[float]) -> float:
     x, y, _ = link.call(link.motion, "getRobotPosition", True)
     theta = start[2]
-    direction = plan.result.gait.target_direction
+    direction = plan.direction
     c, s = np.cos(theta), np.sin(theta)
     along = np.array([c * direction[0] - s * direction[1], s * direction[0] + c * direction[1]])
     return round(float(np.dot([x - start[0], y - start[1]], along)), 4)
