@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import signal
 from pathlib import Path
 from typing import Any
 
@@ -14,6 +15,33 @@ from gaitgen.errors import Interrupted, UsageError
 def default_out(config) -> Path:
     """runs/GAIT-OPTIMIZER-OSCILLATOR-sSEED: runs that differ in any of these never share a directory."""
     return Path("runs") / f"{Path(config.gait).stem}-{config.optimizer}-{config.oscillator}-s{config.seed}"
+
+
+class _CtrlC:
+    """SIGINT stops the run between two generations, not wherever it lands.
+
+    A KeyboardInterrupt raised at an arbitrary point can land between a lock's acquire and the
+    `with` that releases it (the progress bar's console lock, a thread pool's), and the process
+    then hangs on its way out; here the first Ctrl-C sets a flag that the progress callback turns
+    into KeyboardInterrupt once the generation's files are written; a second one interrupts at once.
+    """
+
+    def __enter__(self) -> _CtrlC:
+        self.pressed = False
+        self._old = signal.signal(signal.SIGINT, self._caught)
+        return self
+
+    def _caught(self, *_: Any) -> None:
+        if self.pressed:
+            raise KeyboardInterrupt
+        self.pressed = True
+
+    def check(self) -> None:
+        if self.pressed:
+            raise KeyboardInterrupt
+
+    def __exit__(self, *_: Any) -> None:
+        signal.signal(signal.SIGINT, self._old)
 
 
 def cmd_evolve(args: argparse.Namespace) -> None:
@@ -32,8 +60,12 @@ def cmd_evolve(args: argparse.Namespace) -> None:
     if args.resume:
         config = resumed_config(out, given)
     try:
-        with GenerationBar(config.generations) as bar:
-            summary = evolve(config, out, resume=args.resume, report=bar.update)
+        with _CtrlC() as ctrl_c, GenerationBar(config.generations) as bar:
+            def report(progress) -> None:
+                bar.update(progress)
+                ctrl_c.check()
+
+            summary = evolve(config, out, resume=args.resume, report=report)
     except KeyboardInterrupt:
         raise Interrupted(f"interrupted: {out} keeps every finished generation (best.json, history.csv); "
                           f"continue with: gaitgen evolve --out {out} --resume") from None
