@@ -32,7 +32,7 @@ from gaitgen.results import Result
 from gaitgen.robots import RobotModel
 from gaitgen.sim.commands import command_chunks
 from gaitgen.sim.engine import Engine
-from gaitgen.sim.posture import heading
+from gaitgen.sim.posture import heading_track
 from gaitgen.sim.sensors import inertial_key
 from gaitgen.sim.task import Task
 from gaitgen.sim.timeline import EpisodeConfig
@@ -194,11 +194,8 @@ def drive(robot: RobotModel, segments: tuple[Segment, ...], seconds: float, spee
 def floor_track(torso: np.ndarray, start: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Torso (x, y) on the floor and unwrapped yaw at every step boundary, (steps + 1, 2) and (steps + 1,),
     sample 0 the start; NaN after a fall."""
-    pose = np.vstack([start[None, :7], torso[:, :7]])
-    yaw = heading(pose[:, 3:7])
-    finite = np.isfinite(yaw)
-    yaw[finite] = np.unwrap(yaw[finite])
-    return pose[:, :2], yaw
+    pose = np.vstack([start[None, :2], torso[:, :2]])
+    return pose, heading_track(start[3:7], torso[:, 3:7])
 
 
 def velocity(pos: np.ndarray, yaw: np.ndarray, i0: int, i1: int, timestep: float) -> tuple[float, float, float]:

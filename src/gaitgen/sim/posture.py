@@ -24,6 +24,15 @@ def heading(quat: np.ndarray) -> np.ndarray:
     return np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
+def heading_track(start: np.ndarray, quats: np.ndarray) -> np.ndarray:
+    """Heading of the `start` pose (4,) and then of each of `quats` (..., steps, 4), unwrapped along
+    the steps: (..., steps + 1) radians that count every turn (a turning gait passes pi). After a
+    pose that is NaN (a fall: the rest of an episode's poses are NaN) every value is NaN."""
+    yaw = heading(quats)
+    first = np.broadcast_to(heading(start), yaw.shape[:-1] + (1,))
+    return np.unwrap(np.concatenate([first, yaw], axis=-1), axis=-1)
+
+
 def fallen(height: np.ndarray, quat: np.ndarray, stand_height: float) -> np.ndarray:
     """Torso below 60% of its standing height, or tilted more than 50 degrees."""
     return (height < FALL_HEIGHT_FRACTION * stand_height) | (tilt(quat) > FALL_TILT_RAD)

@@ -12,7 +12,7 @@ import mujoco
 import numpy as np
 
 from gaitgen.robots import RobotModel
-from gaitgen.sim.posture import fallen, heading
+from gaitgen.sim.posture import fallen, heading_track
 
 FAILED_FITNESS = -1.0  # below any robot that merely fell (those score about 0 or more)
 METRICS = (
@@ -104,7 +104,8 @@ class Task:
         d_side = displacement @ side
         standing = np.clip((last + 1 - traj.settle_steps) * dt, 0.0, episode)
         standing = np.where(fell, standing, episode)
-        turn = _heading_change(traj.torso, end, start)
+        track = heading_track(start[3:7], traj.torso[:, :, 3:7])  # unwrapped: a turn passes pi
+        turn = track[np.arange(population), end + 1] - track[:, 0]
         travelled = np.linalg.norm(displacement, axis=1)
         if self.turn:
             fitness = (self.turn * turn - self.drift_weight * travelled) * standing / episode
@@ -135,18 +136,6 @@ class Task:
             cost_of_transport=energy / (self.mass_kg * self.gravity * np.maximum(travelled, 1e-3)),
             failure=tuple(traj.failure),
         )
-
-
-def _heading_change(torso: np.ndarray, end: np.ndarray, start: np.ndarray) -> np.ndarray:
-    """The torso's heading change from the reset pose to step `end`, unwrapped: a turning gait
-    passes pi, which the end pose alone cannot tell from a small turn the other way."""
-    steps = torso.shape[1]
-    quat = torso[:, :, 3:7]
-    finite = np.isfinite(quat).all(axis=2)
-    last = np.maximum.accumulate(np.where(finite, np.arange(steps)[None, :], 0), axis=1)  # hold the last finite
-    held = np.take_along_axis(quat, last[:, :, None], axis=1)
-    yaw = np.unwrap(np.concatenate([np.full((len(torso), 1), heading(start[3:7])), heading(held)], axis=1), axis=1)
-    return yaw[np.arange(len(torso)), end + 1] - yaw[:, 0]
 
 
 def _last_finite(torso: np.ndarray, last: np.ndarray) -> np.ndarray:
