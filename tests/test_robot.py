@@ -97,22 +97,32 @@ def test_foot_sensors_carry_the_weight_while_standing(robot):
     assert report.foot_force_over_weight == pytest.approx(1.0, abs=0.05)
 
 
+def _servo_step(robot, model, data, joint: str, target: float, seconds: float):
+    """A step command on `joint` (slewed as every command is), stepped: yields each physics step's
+    joint speed before it, the step done."""
+    index = robot.joint_ids([joint])[0]
+    dof = model.joint(joint).dofadr[0]
+    commanded = robot.stand_ctrl.copy()
+    step_target = commanded.copy()
+    step_target[index] = target
+    for _ in range(int(seconds / robot.biped.physics.control_period)):
+        commanded = robot.limit_targets(step_target, commanded)
+        data.ctrl[:] = commanded
+        for _ in range(robot.control_substeps):
+            speed = data.qvel[dof]
+            mujoco.mj_step(model, data)
+            yield speed
+
+
 @pytest.mark.parametrize("joint,target", [("LKneePitch", 2.0), ("LShoulderPitch", -1.5), ("HeadYaw", 2.0)])
 def test_servo_step_respects_speed_and_torque_limits(robot, joint, target):
     model, data = robot.model, robot.new_data()
     index = robot.joint_ids([joint])[0]
     dof = robot.qvel_index[index]
-    commanded = robot.stand_ctrl.copy()
-    step_target = robot.stand_ctrl.copy()
-    step_target[index] = target
     speeds = []
-    for _ in range(int(2.0 / robot.biped.physics.control_period)):
-        commanded = robot.limit_targets(step_target, commanded)
-        data.ctrl[:] = commanded
-        for _ in range(robot.control_substeps):
-            mujoco.mj_step(model, data)
-            speeds.append(abs(data.qvel[dof]))
-            assert np.all(np.abs(data.actuator_force) <= robot.force_limit + 1e-9)
+    for _ in _servo_step(robot, model, data, joint, target, 2.0):
+        speeds.append(abs(data.qvel[dof]))
+        assert np.all(np.abs(data.actuator_force) <= robot.force_limit + 1e-9)
     assert max(speeds) <= robot.max_speed[index]
     start = robot.stand_qpos[robot.model.joint(joint).qposadr[0]]
     moved = (data.qpos[robot.qpos_index[index]] - start) / (target - start)
@@ -129,23 +139,15 @@ def test_leg_pitch_servo_reaches_most_of_max_speed_on_the_motor_line(robot, join
     dof = model.joint(joint).dofadr[0]
     damping = model.dof_damping[dof]
     stall, top = STALL_NM * LEG_REDUCTION[joint], robot.max_speed[index]
-    commanded = robot.stand_ctrl.copy()
-    step_target = commanded.copy()
-    step_target[index] = target
     speeds = []
-    for _ in range(int(1.0 / robot.biped.physics.control_period)):
-        commanded = robot.limit_targets(step_target, commanded)
-        data.ctrl[:] = commanded
-        for _ in range(robot.control_substeps):
-            speed = data.qvel[dof]  # the step's forces are computed at this speed
-            mujoco.mj_step(model, data)
-            force = data.actuator_force[index]
-            torque = force - damping * speed  # motor torque at the joint (damping = back-EMF)
-            assert abs(force) <= robot.force_limit[index] + 1e-9
-            if torque * speed > 0:  # driving: under the line that ends at max speed
-                assert abs(torque) <= robot.force_limit[index] * (1 - abs(speed) / top) + 1e-9
-                assert abs(torque) <= stall * (1 - abs(speed) / (NO_LOAD_RAD_S / LEG_REDUCTION[joint]))
-            speeds.append(abs(data.qvel[dof]))
+    for speed in _servo_step(robot, model, data, joint, target, 1.0):  # the step's forces came at this speed
+        force = data.actuator_force[index]
+        torque = force - damping * speed  # motor torque at the joint (damping = back-EMF)
+        assert abs(force) <= robot.force_limit[index] + 1e-9
+        if torque * speed > 0:  # driving: under the line that ends at max speed
+            assert abs(torque) <= robot.force_limit[index] * (1 - abs(speed) / top) + 1e-9
+            assert abs(torque) <= stall * (1 - abs(speed) / (NO_LOAD_RAD_S / LEG_REDUCTION[joint]))
+        speeds.append(abs(data.qvel[dof]))
     assert 5.0 < max(speeds) <= top
     assert data.qpos[model.joint(joint).qposadr[0]] == pytest.approx(target, abs=0.06)
 

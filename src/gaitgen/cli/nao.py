@@ -72,7 +72,7 @@ def cmd_deploy(args: argparse.Namespace) -> None:
     if args.schedule is not None:
         plan = _schedule_plan(robot, args)
         if args.dry_run:
-            emit(plan.summary, args.json, print_pairs)
+            emit(plan.summary(), args.json, print_pairs)
             return
     else:
         plan = make_plan(robot, read_result(Path(args.result)), 10.0 if args.seconds is None else args.seconds)
@@ -112,10 +112,7 @@ def _schedule_plan(robot, args: argparse.Namespace):
     seconds = args.seconds if args.seconds is not None else default_seconds(segments)
     check_length(segments, seconds)
     speeds = shipped_speed_maps(robot, list(dict.fromkeys(s.command for s in segments if s.speed is not None)))
-    source = schedule_source(robot, segments, seconds, speeds)
-    source.summary = {"schedule": [{"at": s.at, "command": s.command, "speed": s.speed} for s in segments],
-                      "seconds": seconds, "joints": source.joints, "tick_s": source.dt}
-    return source
+    return schedule_source(robot, segments, seconds, speeds)
 
 
 def _add_deploy(sub: argparse._SubParsersAction) -> None:

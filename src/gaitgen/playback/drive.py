@@ -19,7 +19,6 @@ shipped now (a stored map would go stale without a word whenever a result is reg
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 
@@ -76,6 +75,11 @@ class ScheduleSource:
         self.ticks = int(round(seconds / self.dt))
         self.stand, self.joints = robot.stand_ctrl.copy(), list(driver.joints)
 
+    def summary(self) -> dict:
+        """What it will do (a deploy's --dry-run)."""
+        return {"schedule": [{"at": round(k * self.dt, 6), "command": c, "speed": v} for k, (c, v) in self.plan.items()],
+                "seconds": round(self.ticks * self.dt, 6), "joints": self.joints, "tick_s": self.dt}
+
     def command(self, k: int, readings: np.ndarray | None = None) -> np.ndarray:
         if k in self.plan:
             self.driver.command(*self.plan[k])
@@ -87,15 +91,16 @@ class ScheduleSource:
         return POSTURE_S + MORPH_S
 
 
-def schedule_source(robot: RobotModel, segments: tuple[Segment, ...], seconds: float,
-                    speeds: dict[str, SpeedMap]) -> ScheduleSource:
-    """The schedule's source; every speed is checked against its map before anything runs."""
+def schedule_source(robot: RobotModel, segments: tuple[Segment, ...], seconds: float, speeds: dict[str, SpeedMap],
+                    commands: Mapping[str, Result] | None = None) -> ScheduleSource:
+    """The schedule's source (of the shipped `commands` unless given); every speed is checked
+    against its map before anything runs."""
     for segment in segments:
         if segment.speed is not None:
             speeds[segment.command].scale(segment.speed)  # refuses a speed outside the shipped range
     dt = robot.biped.physics.control_period
     plan = {int(round(s.at / dt)): (s.command, s.speed) for s in segments}
-    return ScheduleSource(robot, Driver(robot, drive_commands(), speeds), plan, seconds)
+    return ScheduleSource(robot, Driver(robot, commands or drive_commands(), speeds), plan, seconds)
 
 
 def run_driver(robot: RobotModel, driver: Driver, plan: dict[int, tuple[str, float | None]], seconds: float,
@@ -155,17 +160,17 @@ def speed_maps(robot: RobotModel, names: list[str], commands: Mapping[str, Resul
     maps = {}
     for name, rows in zip(names, speeds.reshape(len(names), len(KNOBS), len(SPEED_SCALES))):
         unit = "rad/s" if commands[name].gait.turn else "m/s"
-        found = [dataclasses.replace(monotone(name, knob, SPEED_SCALES, row), unit=unit) for knob, row in zip(KNOBS, rows)]
+        found = [monotone(name, knob, SPEED_SCALES, row, unit) for knob, row in zip(KNOBS, rows)]
         maps[name] = max(found, key=lambda m: np.nan_to_num(m.range[1] - m.range[0], nan=-1.0))
     return maps
 
 
-def monotone(name: str, knob: str, scales: np.ndarray, speeds: np.ndarray) -> SpeedMap:
+def monotone(name: str, knob: str, scales: np.ndarray, speeds: np.ndarray, unit: str = "m/s") -> SpeedMap:
     """The scales speed(scale) can be inverted on: within each run of neighbouring scales that all
     stood, from its fastest down, those each slower than every faster one (a bump that is not is
     left out); of the runs, the one spanning the widest range of speeds (a scale that fell between
     two that stood splits them: the gait is not safe to morph through it)."""
-    best = SpeedMap(name, knob, np.array([1.0]), np.array([np.nan]))
+    best = SpeedMap(name, knob, np.array([1.0]), np.array([np.nan]), unit)
     standing = np.isfinite(speeds)
     edges = np.flatnonzero(np.diff(np.r_[0, standing.astype(int), 0]))
     for begin, stop in zip(edges[::2], edges[1::2]):
@@ -175,7 +180,7 @@ def monotone(name: str, knob: str, scales: np.ndarray, speeds: np.ndarray) -> Sp
             if run[i] < run[kept[-1]]:
                 kept.append(i)
         kept = [begin + i for i in reversed(kept)]
-        found = SpeedMap(name, knob, scales[kept].copy(), speeds[kept].copy())
+        found = SpeedMap(name, knob, scales[kept].copy(), speeds[kept].copy(), unit)
         if not np.isfinite(best.speeds).all() or np.ptp(found.speeds) > np.ptp(best.speeds):
             best = found
     return best
@@ -184,9 +189,10 @@ def monotone(name: str, knob: str, scales: np.ndarray, speeds: np.ndarray) -> Sp
 def drive(robot: RobotModel, segments: tuple[Segment, ...], seconds: float, speeds: dict[str, SpeedMap],
           keep_qpos: bool = False) -> DriveRun:
     """Walk the schedule for `seconds`; every speed is checked against its map before anything runs."""
-    source = schedule_source(robot, segments, seconds, speeds)
+    commands = drive_commands()
+    source = schedule_source(robot, segments, seconds, speeds, commands)
     traj = run_driver(robot, source.driver, source.plan, seconds, keep_qpos)
-    return DriveRun(segments, seconds, traj, drive_commands(), speeds)
+    return DriveRun(segments, seconds, traj, commands, speeds)
 
 
 # --- measurements ------------------------------------------------------------------------------
