@@ -24,6 +24,11 @@ class Oscillator(Protocol):
         """(population, oscillators)."""
         ...
 
+    @property
+    def tau(self) -> np.ndarray:
+        """Each candidate's current tau, (population,) (a copy)."""
+        ...
+
     def reset(self, phase: ArrayLike | None = None) -> None:
         """Back to time 0 with the current parameters (a pending parameter change is completed),
         each oscillator at phase (default: the phase given at construction)."""

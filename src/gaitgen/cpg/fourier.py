@@ -62,6 +62,10 @@ class Fourier:
     def shape(self) -> tuple[int, int]:
         return self._shape
 
+    @property
+    def tau(self) -> np.ndarray:
+        return self._tau.copy()
+
     def reset(self, phase: ArrayLike | None = None) -> None:
         """Restart at time 0 (ramp included) with phase phi (default: the one given at construction)."""
         if phase is not None:

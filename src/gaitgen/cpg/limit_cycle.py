@@ -77,6 +77,14 @@ class LimitCycle:
     def shape(self) -> tuple[int, int]:
         return self._shape
 
+    @property
+    def tau(self) -> np.ndarray:
+        return self._tau.copy()
+
+    def weights(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Copies of the coupling weights a, b (population, n, n) and alpha (population,)."""
+        return self._a.copy(), self._b.copy(), self._alpha.copy()
+
     def reset(self, phase: ArrayLike | None = None) -> None:
         """Restart on the limit cycle at phase (default: the phase given at construction)."""
         if phase is not None:

@@ -100,8 +100,9 @@ class Block:
         if not isinstance(cpg, LimitCycle):
             raise UsageError(f"result {result.name}: a drive command needs a limit-cycle gait, not {result.oscillator}")
         x, v = cpg.state()  # on the cycle after construction: x^2 + v^2 = E
+        a, b, alpha = cpg.weights()
         return cls(tuple(result.gait.joints), result.tau, np.sqrt(x[0] ** 2 + v[0] ** 2), cpg.targets()[0] - x[0],
-                   cpg.phases()[0], cpg._a[0].copy(), cpg._b[0].copy(), float(cpg._alpha[0]), result.settle_s)
+                   cpg.phases()[0], a[0], b[0], float(alpha[0]), result.settle_s)
 
 
 @dataclass(frozen=True)

@@ -22,7 +22,7 @@ class TauScheduled:
 
     def __init__(self, cpg: Oscillator, factors: np.ndarray) -> None:
         self.cpg, self.factors = cpg, factors
-        self.tau = np.array(cpg._tau, dtype=float)  # type: ignore[attr-defined]  # each model keeps (population,)
+        self.own_tau = cpg.tau  # the tau the factors multiply
         self.tick, self._factor = 0, 1.0
 
     def __getattr__(self, name: str):
@@ -34,6 +34,10 @@ class TauScheduled:
     def shape(self) -> tuple[int, int]:
         return self.cpg.shape
 
+    @property
+    def tau(self) -> np.ndarray:
+        return self.cpg.tau
+
     def targets(self) -> np.ndarray:
         return self.cpg.targets()
 
@@ -43,20 +47,20 @@ class TauScheduled:
     def step(self, dt: float, feedback: np.ndarray | None = None) -> None:
         factor = float(self.factors[min(self.tick, len(self.factors) - 1)])
         if factor != self._factor:
-            self.cpg.set_params(tau=self.tau * factor)
+            self.cpg.set_params(tau=self.own_tau * factor)
             self._factor = factor
         self.cpg.step(dt, feedback)
         self.tick += 1
 
     def reset(self, phase=None) -> None:
-        self.cpg.set_params(tau=self.tau)
+        self.cpg.set_params(tau=self.own_tau)
         self.cpg.reset(phase)
         self.tick, self._factor = 0, 1.0
 
     def set_params(self, *, tau=None, **levels) -> None:
         if tau is not None:  # a new own tau: the schedule's factors apply to it from the next step
-            self.tau = np.broadcast_to(np.asarray(tau, dtype=float), self.tau.shape).copy()
-            self.cpg.set_params(tau=self.tau * self._factor)
+            self.own_tau = np.broadcast_to(np.asarray(tau, dtype=float), self.own_tau.shape).copy()
+            self.cpg.set_params(tau=self.own_tau * self._factor)
         if levels:
             self.cpg.set_params(**levels)
 
