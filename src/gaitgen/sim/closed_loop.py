@@ -29,6 +29,9 @@ from gaitgen.sim.state import StateLayout
 from gaitgen.sim.timeline import EpisodeConfig
 
 
+CHECK_TICKS = 10  # a closed loop's recorder checks and stores its one-tick chunks ten at a time
+
+
 class Reflex(Protocol):
     def __call__(self, values: np.ndarray, cpg: Oscillator) -> tuple[np.ndarray | None, np.ndarray | None]: ...
 
@@ -63,14 +66,20 @@ class StateSensors:
         self._gravity = float(-model.opt.gravity[2])
 
     def read(self, states: np.ndarray, sensordata: np.ndarray) -> np.ndarray:
-        """(rows, nstate) states and (rows, nsensordata) readings -> (rows, keys)."""
+        """(rows, nstate) states and (rows, nsensordata) readings -> (rows, keys), filled in place
+        (a closed loop reads every tick: one array, no concatenation)."""
         qpos, qvel = self.layout.qpos(states), self.layout.qvel(states)
-        parts = [qpos[:, self._q]]
+        out = np.empty((states.shape[0], len(self.keys)))
+        col = self._q.size
+        out[:, :col] = qpos[:, self._q]
         for cells in self._touch:
             kg = np.maximum(sensordata[:, cells], 0.0) / self._gravity
-            parts += [kg, kg.sum(axis=1, keepdims=True)]
-        parts += [torso_angles(qpos[:, 3:7].T).T, qvel[:, 3:6]]  # a free joint's angular velocity is in the body frame
-        return np.concatenate(parts, axis=1)
+            out[:, col : col + cells.size] = kg
+            out[:, col + cells.size] = kg.sum(axis=1)
+            col += cells.size + 1
+        out[:, col : col + 3] = torso_angles(qpos[:, 3:7].T).T
+        out[:, col + 3 :] = qvel[:, 3:6]  # a free joint's angular velocity is in the body frame
+        return out
 
 
 class ClosedLoop:

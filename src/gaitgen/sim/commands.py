@@ -91,11 +91,12 @@ class CommandShaper:
         self.settle_s = settle_s
         self.stand = robot.stand_ctrl
         self.previous = np.tile(self.stand, (population, 1))
+        self._stand_rows = self.previous.copy()  # copied each tick: np.tile costs more than the copy
 
     def __call__(self, tick: int, cpg: np.ndarray, offset: np.ndarray | None = None) -> np.ndarray:
         """`offset` (population, nu): reflex corrections, blended in with the CPG."""
         weight = blend_weight(tick * self.robot.biped.physics.control_period, self.settle_s)
-        wanted = np.tile(self.stand, (cpg.shape[0], 1))
+        wanted = self._stand_rows.copy()
         stand = self.stand[self.joint_ids]
         wanted[:, self.joint_ids] = stand + weight * (cpg - stand)
         if offset is not None:

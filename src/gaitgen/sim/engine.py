@@ -19,7 +19,7 @@ import numpy as np
 
 from gaitgen.cpg.base import Oscillator
 from gaitgen.robots import RobotModel
-from gaitgen.sim.closed_loop import ClosedLoop, Reflex, StateSensors, touch_model
+from gaitgen.sim.closed_loop import CHECK_TICKS, ClosedLoop, Reflex, StateSensors, touch_model
 from gaitgen.sim.runner import OpenLoop, RolloutPhysics, StepPhysics, run_chunks, split
 from gaitgen.sim.state import FULL, initial_states
 from gaitgen.sim.task import Task
@@ -122,5 +122,6 @@ def _close_the_loop(robot, joint_ids, cpg, config, task, reflex, keep_qpos, phys
     first = np.tile(sensors.read(state[:1], data.sensordata[None]), (state.shape[0], 1))
     source = ClosedLoop(robot, joint_ids, cpg, config, sensors, physics.touch, reflex, first)
     result = new_trajectories(robot, state.shape[0], config, keep_qpos)
-    result.steps_simulated = run_chunks(physics, state, source, Recorder(robot, task, result), robot.control_substeps)
+    result.steps_simulated = run_chunks(physics, state, source, Recorder(robot, task, result, CHECK_TICKS),
+                                        robot.control_substeps)
     return result

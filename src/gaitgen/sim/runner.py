@@ -122,9 +122,14 @@ class RolloutPhysics:
         return self.model
 
     def _run(self, rows: np.ndarray, state: np.ndarray, control: np.ndarray) -> np.ndarray:
-        chunk = max(1, -(-state.shape[0] // self.workers)) if self.per_thread else None
-        states, sensordata = self._pool.rollout(self.model_for(rows), self._datas, state, control,
-                                                nstep=control.shape[1], chunk_size=chunk)
+        rows_n, nstep = state.shape[0], control.shape[1]
+        chunk = max(1, -(-rows_n // self.workers)) if self.per_thread else max(1, rows_n // (self.workers * 10))
+        model = self.model_for(rows)
+        states = np.empty((rows_n, nstep, state.shape[1]))
+        sensordata = np.empty((rows_n, nstep, self.model.nsensordata))
+        self._pool.rollout(model if isinstance(model, list) else [model] * rows_n, self._datas,
+                           np.ascontiguousarray(state), np.ascontiguousarray(control), nstep=nstep,
+                           chunk_size=chunk, state=states, sensordata=sensordata, skip_checks=True)
         if self.sensors:
             self.rows, self.sensordata = rows, sensordata[:, -1]
         return states

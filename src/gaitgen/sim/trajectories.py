@@ -3,7 +3,8 @@
 A chunk of states (rows, n, nstate) is checked for the rows that fell or whose physics failed
 (cheap, done first so the next chunk's physics can start), then stored: torso pose, actuator
 power, optionally every qpos, and the state each row's latest chunk started from (so an
-episode can be continued from there, see `Evaluator.validate`).
+episode can be continued from there, see `Evaluator.validate`). A closed loop's chunks are one
+control tick each: its recorder gathers `every` of them and checks and stores them at once.
 """
 
 from __future__ import annotations
@@ -78,20 +79,62 @@ class Stops:
     sane: np.ndarray
     expected: np.ndarray
 
+    @classmethod
+    def none(cls, rows: int) -> Stops:
+        """No row ended (a gathered chunk, checked later with the others)."""
+        empty = np.zeros((rows, 0), dtype=bool)
+        return cls(np.zeros(rows, dtype=bool), np.zeros(rows, dtype=int), empty, empty, np.zeros(0))
+
 
 class Recorder:
-    """Checks and stores chunks of one robot's states into a `Trajectories`."""
+    """Checks and stores chunks of one robot's states into a `Trajectories`.
 
-    def __init__(self, robot: RobotModel, task: Task, result: Trajectories) -> None:
-        self.robot, self.task, self.result = robot, task, result
+    `every` > 1 gathers that many chunks (of the same rows) and checks and stores them as one:
+    for a closed loop's one-tick chunks that is one numpy pass a tenth of a second instead of
+    one a tick. A row that fell then runs on for the rest of its gathered chunks; what it does
+    after its fall is not stored, and the rows that did not fall never see it.
+    """
+
+    def __init__(self, robot: RobotModel, task: Task, result: Trajectories, every: int = 1) -> None:
+        self.robot, self.task, self.result, self.every = robot, task, result, every
         self.layout = StateLayout.of(robot.model)
+        self._states: list[np.ndarray] = []
+        self._controls: list[np.ndarray] = []
+        self._c0, self._stops = 0, None
 
     def started(self, rows: np.ndarray, c0: int, state: np.ndarray) -> None:
         """Rows `rows` start a chunk at step c0 from `state` (rows, nstate)."""
+        if self._states:  # inside a gathered chunk: it started with the first
+            return
         self.result.chunk_state[rows] = state
         self.result.chunk_step[rows] = c0
 
     def stops(self, states: np.ndarray, c0: int) -> Stops:
+        """Which rows of a chunk fell or failed: at once, or (gathering) when the gathered chunk is full."""
+        if self.every == 1:
+            return self.check(states, c0)
+        if not self._states:
+            self._c0 = c0
+        self._states.append(states)
+        if len(self._states) < self.every and c0 + states.shape[1] < self.result.torso.shape[1]:
+            return Stops.none(states.shape[0])
+        self._whole, self._states = np.concatenate(self._states, axis=1), []
+        self._stops = self.check(self._whole, self._c0)
+        return self._stops
+
+    def record(self, rows: np.ndarray, c0: int, states: np.ndarray, control: np.ndarray,
+               stops: Stops | None = None) -> np.ndarray:
+        """Store a chunk of states (rows, n, nstate) from step c0 under (rows, n, nu) controls; which rows ended."""
+        if self.every == 1:
+            return self.store(rows, c0, states, control, stops)
+        self._controls.append(control)
+        if self._stops is None:
+            return np.zeros(rows.size, dtype=bool)
+        controls, self._controls = np.concatenate(self._controls, axis=1), []
+        stops, self._stops = self._stops, None
+        return self.store(rows, self._c0, self._whole, controls, stops)
+
+    def check(self, states: np.ndarray, c0: int) -> Stops:
         """Which rows of a chunk of states (rows, n, nstate) from step c0 fell or failed, and when.
 
         A row ends when its robot fell or its physics failed (non-finite state, a MuJoCo reset
@@ -108,10 +151,10 @@ class Recorder:
         ended = stop.any(axis=1)
         return Stops(ended, np.where(ended, stop.argmax(axis=1), n), broken, sane, expected)
 
-    def record(self, rows: np.ndarray, c0: int, states: np.ndarray, control: np.ndarray,
-               stops: Stops | None = None) -> np.ndarray:
-        """Store a chunk of states (rows, n, nstate) from step c0 under (rows, n, nu) controls; which rows ended."""
-        stops = stops or self.stops(states, c0)
+    def store(self, rows: np.ndarray, c0: int, states: np.ndarray, control: np.ndarray,
+              stops: Stops | None = None) -> np.ndarray:
+        """Store checked states (rows, n, nstate) from step c0 under (rows, n, nu) controls; which rows ended."""
+        stops = stops or self.check(states, c0)
         robot, result = self.robot, self.result
         n = states.shape[1]
         qpos, qvel = self.layout.qpos(states), self.layout.qvel(states)

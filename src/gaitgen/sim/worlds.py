@@ -32,7 +32,7 @@ import numpy as np
 
 from gaitgen.robots import RobotModel
 from gaitgen.robots.biped import FLOOR_CONTACT
-from gaitgen.sim.closed_loop import ClosedLoop, StateSensors, touch_model
+from gaitgen.sim.closed_loop import CHECK_TICKS, ClosedLoop, StateSensors, touch_model
 from gaitgen.sim.engine import new_trajectories
 from gaitgen.sim.runner import OpenLoop, RolloutPhysics, run_chunks
 from gaitgen.sim.state import FULL, initial_states
@@ -249,8 +249,8 @@ def simulate(robot: RobotModel, worlds: Sequence[World], config: EpisodeConfig, 
             state, per_chunk = initial_states(robot, len(rows)), config.chunk_steps(robot) // robot.control_substeps
             source = (OpenLoop(_chunks(commands[rows], per_chunk, step // robot.control_substeps)) if loop is None
                       else _closed_source(robot, loop, config, physics, state, np.array(rows)))
-            part.steps_simulated = run_chunks(physics, state, source, Recorder(robot, task, part),
-                                              robot.control_substeps)
+            recorder = Recorder(robot, task, part, 1 if loop is None else CHECK_TICKS)
+            part.steps_simulated = run_chunks(physics, state, source, recorder, robot.control_substeps)
         finally:
             physics.close()
         _store(whole, part, np.array(rows))
