@@ -66,6 +66,7 @@ class Gait:
     reflexes: tuple[Reflex, ...] = ()  # [[feedback.reflex]]: sensor -> command offsets
     worlds: int = 1  # [worlds] count: each candidate is scored in the nominal world and worlds - 1 drawn ones
     world_ranges: tuple[tuple[str, tuple[float, float]], ...] = ()  # [worlds] ranges other than the defaults
+    worlds_worst: int = 0  # [worlds] worst: fitness is the mean of a candidate's this many worst worlds (0: all)
     unmirrored: tuple[str, ...] = ()  # side joints oscillated once, not mirrored (the Nao's one HipYawPitch motor)
     turn: float = 0.0  # [fitness] turn: +1 left, -1 right: scored on heading change, not on travel
     drift_weight: float = 0.0  # [fitness] drift_weight: a turning gait's penalty, rad per m travelled
@@ -226,9 +227,10 @@ def _parse(data: dict[str, Any], source: str, where: str) -> Gait:
         mirror_phase_range=_range(genes["mirror_phase"], f"{where}genes.mirror_phase") if "mirror_phase" in genes else None,
         sprint=sprint_factors(data.get("sprint"), where),
         worlds=int(data.get("worlds", {}).get("count", 1)),
+        worlds_worst=int(data.get("worlds", {}).get("worst", 0)),
         world_ranges=tuple((key, _range(value, f"{where}worlds.{key}") if value[0] != value[1] else
                             (float(value[0]), float(value[1])))
-                           for key, value in data.get("worlds", {}).items() if key != "count"),
+                           for key, value in data.get("worlds", {}).items() if key not in ("count", "worst")),
         contact=_contact(data.get("feedback", {}).get("contact"), where),
         reflexes=tuple(_reflex(rule, f"{where}feedback.reflex[{k}]")
                        for k, rule in enumerate(data.get("feedback", {}).get("reflex", ()))),

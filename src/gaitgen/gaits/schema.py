@@ -60,6 +60,7 @@ SCHEMA = _table(
                            "drift_weight": {"type": "number", "minimum": 0}}),
         "worlds": _table({
             "count": {"type": "integer", "minimum": 1},
+            "worst": {"type": "integer", "minimum": 1},
             "friction": {**_PAIR, "items": {"type": "number", "exclusiveMinimum": 0}},
             "mass": {**_PAIR, "items": {"type": "number", "exclusiveMinimum": 0}},
             "servo_gain": {**_PAIR, "items": {"type": "number", "exclusiveMinimum": 0}},

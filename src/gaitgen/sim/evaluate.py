@@ -93,7 +93,8 @@ class Evaluator:
 
     def _in_worlds(self, genes: np.ndarray, config: EpisodeConfig) -> Metrics:
         """Every candidate in every world of `self.worlds` (the nominal one first): fitness is the
-        mean over the worlds, the other metrics are the nominal world's."""
+        mean over the worlds (or over its `[worlds] worst` worst ones: a walk that falls in one
+        world of four then loses what it gains in the others), the other metrics the nominal world's."""
         k, population = len(self.worlds), len(genes)
         worlds = [world for _ in range(population) for world in self.worlds]
         if self.gait.closed_loop:
@@ -112,7 +113,8 @@ class Evaluator:
         every = self.task.score(traj)
         values = {f.name: getattr(every, f.name) for f in dataclasses.fields(Metrics)}
         chosen = {name: (tuple(v[i] for i in nominal) if name == "failure" else v[nominal]) for name, v in values.items()}
-        chosen["fitness"] = every.fitness.reshape(population, k).mean(axis=1)
+        worst = self.gait.worlds_worst or k
+        chosen["fitness"] = np.sort(every.fitness.reshape(population, k), axis=1)[:, : min(worst, k)].mean(axis=1)
         return Metrics(**chosen)
 
     def validate(self, index: int, episode_s: float) -> Metrics:
