@@ -41,6 +41,28 @@ def test_the_batched_closed_loop_equals_the_per_step_reference(robot, gait):
     assert not np.array_equal(np.nan_to_num(plain.torso), np.nan_to_num(batched.torso))
 
 
+def test_checking_ten_ticks_at_once_stores_what_checking_each_tick_does(robot, gait, monkeypatch):
+    import gaitgen.sim.engine as engine
+
+    genome = Genome.of(gait, "limit-cycle")
+    params = _params(genome, 6)
+    task, ids, keys = Task.for_gait(robot, gait), robot.joint_ids(gait.joints), feedback_keys(robot)
+    config = EpisodeConfig(episode_s=2.5, settle_s=0.5)
+
+    def run():
+        return closed_loop(robot, ids, genome.build(params), config, task, GaitFeedback(gait, params, robot, keys),
+                           workers=2)
+
+    gathered = run()
+    monkeypatch.setattr(engine, "CHECK_TICKS", 1)
+    each = run()
+    assert (each.fall_step >= 0).any() and (each.fall_step < 0).any()  # some fell between two checks, some walked
+    assert np.array_equal(gathered.fall_step, each.fall_step)
+    assert np.array_equal(np.nan_to_num(gathered.torso, nan=7.0), np.nan_to_num(each.torso, nan=7.0))
+    assert np.array_equal(gathered.power, each.power)
+    assert gathered.steps_simulated >= each.steps_simulated  # a fallen robot ran on to the tenth tick
+
+
 def test_a_reflex_follows_its_sensor_and_its_gain(robot, gait):
     genome = Genome.of(gait, "limit-cycle")
     keys = feedback_keys(robot)

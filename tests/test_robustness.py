@@ -97,6 +97,13 @@ def test_a_closed_loop_gait_runs_in_worlds_and_its_nominal_one_is_the_closed_loo
     assert np.array_equal(traj.torso[0], plain.torso[0], equal_nan=True)
     for row in (1, 2):
         assert not np.array_equal(traj.torso[row], plain.torso[0], equal_nan=True)
+    # pushes at other times and other masses run in one batch: each row as it runs alone
+    mixed = [World(push=Push(0.3, 1.0, 0.0)), World(mass_scale=1.1, push=Push(0.6, 1.5, np.pi)), World(slope_deg=2.0)]
+    together = simulate(robot, mixed, config, task, loop=ClosedGait(joints, make), workers=2)
+    for row, world in enumerate(mixed):
+        alone = simulate(robot, [world], config, task, loop=ClosedGait(joints, make), workers=1)
+        assert np.array_equal(together.torso[row], alone.torso[0], equal_nan=True)
+        assert together.fall_step[row] == alone.fall_step[0]
 
 
 def test_friction_mass_and_gain_scales_change_the_model(robot) -> None:
@@ -203,6 +210,9 @@ def test_fitness_in_worlds_is_the_mean_over_them_and_the_rest_is_the_nominal_wor
         each = [Task.for_gait(robot, gait).score(simulate(robot, [w], config, evaluator.task,
                                                            commands=evaluator.commands(genes[i:i + 1])[0]))
                 for i in range(3) for w in worlds]
+        evaluator.gait = dataclasses.replace(gait, worlds_worst=2)
+        two_worst = evaluator(genes)
+        evaluator.gait = gait
         validated = evaluator.validate(0, 3.0)  # in the nominal world, the episode continued
         fresh = Evaluator(robot, gait, "limit-cycle", dataclasses.replace(config, episode_s=3.0), 1)
         try:
@@ -213,6 +223,9 @@ def test_fitness_in_worlds_is_the_mean_over_them_and_the_rest_is_the_nominal_wor
         evaluator.close()
     expected = np.array([np.mean([each[3 * i + k].fitness[0] for k in range(3)]) for i in range(3)])
     np.testing.assert_allclose(mixed.fitness, expected, rtol=0, atol=1e-12)
+    worst = np.array([np.mean(sorted(each[3 * i + k].fitness[0] for k in range(3))[:2]) for i in range(3)])
+    np.testing.assert_allclose(two_worst.fitness, worst, rtol=0, atol=1e-12)  # [worlds] worst = 2
+    assert (two_worst.fitness <= mixed.fitness + 1e-12).all() and (two_worst.fitness < mixed.fitness).any()
     assert np.array_equal(mixed.distance_m, nominal.distance_m)
     assert validated.fitness[0] == again.fitness[0]
     one, two = tmp_path / "1", tmp_path / "2"

@@ -189,10 +189,10 @@ class WorldPhysics(RolloutPhysics):
     pushes applied to the state a chunk starts from, the controls delayed."""
 
     def __init__(self, robot: RobotModel, models: list[mujoco.MjModel], worlds: Sequence[World],
-                 push_step: int, workers: int, touch: bool) -> None:
+                 push_steps: np.ndarray, workers: int, touch: bool) -> None:
         super().__init__(models[0], workers, sensors=touch)
         self.models, self._single = models, all(m is models[0] for m in models)
-        self.push_step, self._kick = push_step, np.zeros((len(worlds), 3))
+        self.push_steps, self._kick = push_steps, np.zeros((len(worlds), 3))
         for row, (world, model) in enumerate(zip(worlds, models)):
             if world.push is not None:
                 dv = world.push.impulse_Ns / mujoco.mj_getTotalmass(model)
@@ -202,9 +202,10 @@ class WorldPhysics(RolloutPhysics):
         self._queue = {d: np.tile(robot.stand_ctrl, (len(worlds), d, 1)) for d in set(self._delay) if d > 0}
 
     def start(self, rows: np.ndarray, c0: int, state: np.ndarray, control: np.ndarray) -> Future:
-        if c0 == self.push_step:
+        pushed = self.push_steps[rows] == c0
+        if pushed.any():
             state = state.copy()
-            state[:, self._qvel : self._qvel + 3] += self._kick[rows]
+            state[pushed, self._qvel : self._qvel + 3] += self._kick[rows[pushed]]
         if self._queue:
             control = control.copy()
             for d, queue in self._queue.items():
@@ -235,16 +236,19 @@ def simulate(robot: RobotModel, worlds: Sequence[World], config: EpisodeConfig, 
     if commands is not None:
         commands = np.broadcast_to(commands, (len(worlds), *commands.shape[-2:]))
     models: dict[World, mujoco.MjModel] = {}
-    groups: dict[tuple[int, int], list[int]] = {}  # (ngeom, push step) -> rows
+    steps = np.array([push_step(robot, world, config) for world in worlds])
+    # rows that run as one batch: models of one structure and, in open loop, one push step (a push
+    # is a chunk boundary, which starts the solver cold; every tick of a closed loop is one anyway)
+    groups: dict[tuple[int, int], list[int]] = {}
     for row, world in enumerate(worlds):
         if (key := world.physical()) not in models:
             models[key] = world.model(robot, sensors=loop is not None)
-        groups.setdefault((models[key].ngeom, push_step(robot, world, config)), []).append(row)
+        groups.setdefault((models[key].ngeom, int(steps[row]) if loop is None else 0), []).append(row)
     whole = new_trajectories(robot, len(worlds), config, keep_qpos)
     for (_, step), rows in groups.items():
         part = new_trajectories(robot, len(rows), config, keep_qpos)
-        physics = WorldPhysics(robot, [models[worlds[r].physical()] for r in rows], [worlds[r] for r in rows], step,
-                               workers, touch=loop is not None)
+        physics = WorldPhysics(robot, [models[worlds[r].physical()] for r in rows], [worlds[r] for r in rows],
+                               steps[rows], workers, touch=loop is not None)
         try:
             state, per_chunk = initial_states(robot, len(rows)), config.chunk_steps(robot) // robot.control_substeps
             source = (OpenLoop(_chunks(commands[rows], per_chunk, step // robot.control_substeps)) if loop is None
@@ -266,12 +270,17 @@ def _chunks(commands: np.ndarray, per_chunk: int, push_tick: int):
 
 def _closed_source(robot: RobotModel, loop: ClosedGait, config: EpisodeConfig, physics: WorldPhysics,
                    state: np.ndarray, rows: np.ndarray) -> ClosedLoop:
-    """`engine.closed_loop`'s source on this group's physics: the first readings those of the reset pose."""
-    model = physics.models[0]
-    sensors, data = StateSensors(robot, model), mujoco.MjData(model)
-    mujoco.mj_setState(model, data, state[0], FULL)
-    mujoco.mj_forward(model, data)
-    first = np.tile(sensors.read(state[:1], data.sensordata[None]), (state.shape[0], 1))
+    """`engine.closed_loop`'s source on this group's physics: each row's first readings those of the
+    reset pose in its own world (the FSRs weigh its masses on its slope)."""
+    sensors = StateSensors(robot, physics.models[0])
+    first, seen = np.empty((state.shape[0], len(sensors.keys))), {}
+    for row, model in enumerate(physics.models):
+        if id(model) not in seen:
+            data = mujoco.MjData(model)
+            mujoco.mj_setState(model, data, state[row], FULL)
+            mujoco.mj_forward(model, data)
+            seen[id(model)] = sensors.read(state[row : row + 1], data.sensordata[None])[0]
+        first[row] = seen[id(model)]
     cpg, reflex = loop.make(rows)
     return ClosedLoop(robot, loop.joint_ids, cpg, config, sensors, physics.touch, reflex, first)
 
