@@ -36,6 +36,9 @@ def test_the_batched_closed_loop_equals_the_per_step_reference(robot, gait):
     stepped = run_per_step(robot, ids, genome.build(params), TICK_CHUNKS, task, GaitFeedback(gait, params, robot, keys))
     assert np.array_equal(batched.fall_step, stepped.fall_step)
     assert np.array_equal(np.nan_to_num(batched.torso), np.nan_to_num(stepped.torso))
+    one = {name: value[:1] for name, value in params.items()}  # one candidate runs stepped: the same numbers
+    alone = closed_loop(robot, ids, genome.build(one), TICK_CHUNKS, task, GaitFeedback(gait, one, robot, keys))
+    assert np.array_equal(np.nan_to_num(alone.torso[0]), np.nan_to_num(batched.torso[0]))
     # and the feedback matters: without it the same CPGs walk otherwise
     plain = closed_loop(robot, ids, genome.build(params), TICK_CHUNKS, task, None, workers=2)
     assert not np.array_equal(np.nan_to_num(plain.torso), np.nan_to_num(batched.torso))

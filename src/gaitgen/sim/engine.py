@@ -103,12 +103,19 @@ def run_per_step(robot: RobotModel, joint_ids: np.ndarray, cpg: Oscillator, conf
 
 def closed_loop(robot: RobotModel, joint_ids: np.ndarray, cpg: Oscillator, config: EpisodeConfig, task: Task,
                 reflex: Reflex | None = None, workers: int = 1, keep_qpos: bool = False) -> Trajectories:
-    """The batched closed loop: the whole population one control tick at a time on rollout threads."""
+    """The batched closed loop: the whole population one control tick at a time on rollout threads.
+
+    One candidate (a validation, a replay) is stepped in Python instead, its solver started cold
+    every tick as rollout's is: the same numbers (a test), without a thread hand-over and a rollout
+    call a tick."""
     population = cpg.shape[0]
     model = touch_model(robot)
+    state = initial_states(robot, population)
+    if population == 1:
+        physics = StepPhysics(model, state, robot.control_substeps)
+        return _close_the_loop(robot, joint_ids, cpg, config, task, reflex, keep_qpos, physics, model, state)
     physics = RolloutPhysics(model, workers, sensors=True, per_thread=True)
     try:
-        state = initial_states(robot, population)
         return _close_the_loop(robot, joint_ids, cpg, config, task, reflex, keep_qpos, physics, model, state)
     finally:
         physics.close()
