@@ -233,3 +233,31 @@ def test_fitness_in_worlds_is_the_mean_over_them_and_the_rest_is_the_nominal_wor
         evolve(RunConfig(gait="frontal", population=4, generations=2, episode_s=1.0, validate_s=1.0, worlds=3,
                          workers=workers), out)
     assert (one / "best.json").read_text() == (two / "best.json").read_text()
+
+
+def test_a_run_in_worlds_takes_its_champion_from_held_out_worlds(robot, tmp_path):
+    from gaitgen.evolve.files import read_checkpoint
+    from gaitgen.evolve.holdout import CANDIDATES, HOLDOUT_WORLDS, candidates, holdout_worlds
+    from gaitgen.evolve.run import RunConfig, evolve, generation_worlds
+    from gaitgen.sim.evaluate import Evaluator
+
+    gait = load_gait("frontal", robot)
+    held = holdout_worlds(3, gait, 1.0)
+    assert len(held) == HOLDOUT_WORLDS and held[0] == World() and held == holdout_worlds(3, gait, 1.0)
+    config = RunConfig(gait="frontal", population=6, generations=4, episode_s=1.0, validate_s=1.0, worlds=3, seed=3)
+    assert not set(held[1:]) & {w for g in range(4) for w in generation_worlds(config, gait, g)}
+    summary = evolve(config, tmp_path / "run")
+    best = json.loads((tmp_path / "run" / "best.json").read_text())
+    archive = read_checkpoint(tmp_path / "run" / "checkpoint")["archive"]
+    chosen = candidates(archive)
+    assert 0 < len(chosen) <= CANDIDATES
+    evaluator = Evaluator(robot, gait, "limit-cycle", EpisodeConfig(episode_s=1.0), 2)
+    try:
+        evaluator.worlds = held
+        scores = evaluator(np.array([a["genes"] for a in chosen])).fitness
+    finally:
+        evaluator.close()
+    winner = chosen[int(np.argmax(scores))]
+    assert best["genes"] == winner["genes"] and best["generation"] == summary["champion_generation"]
+    assert best["holdout"] == {"worlds": HOLDOUT_WORLDS, "fitness": float(scores.max())}
+    assert summary["holdout_fitness"] == float(scores.max())

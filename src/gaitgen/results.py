@@ -82,8 +82,9 @@ class Result:
 
 def result_data(*, gait: Gait, genome: Genome, genes: np.ndarray, run: dict[str, Any], generation: int,
                 metrics: dict[str, Any], validation: dict[str, Any], episode: EpisodeConfig,
-                validation_s: float) -> dict[str, Any]:
-    """The JSON of a result; `run` holds the run's settings (optimizer, seed, population)."""
+                validation_s: float, holdout: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The JSON of a result; `run` holds the run's settings (optimizer, seed, population); `holdout`
+    the champion's score in held-out worlds, when it was chosen there."""
     params = {name: float(column[0]) for name, column in genome.decode(np.asarray(genes)[None]).items()}
     resolved = offsets(gait, {k: np.array([v]) for k, v in params.items()})
     return {
@@ -102,6 +103,7 @@ def result_data(*, gait: Gait, genome: Genome, genes: np.ndarray, run: dict[str,
         "settle_s": episode.settle_s,
         "metrics": metrics,
         "validation": {"episode_s": validation_s, **validation},
+        **({"holdout": holdout} if holdout else {}),
     }
 
 

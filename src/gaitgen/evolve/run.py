@@ -5,7 +5,8 @@ an atomic checkpoint every generation, exact resume, and the run directory's fil
       run.toml                 the resolved configuration
       history.csv              one row a generation
       checkpoint               optimiser + random state + history (atomic, every generation)
-      best.json                the best validated gait so far, self-contained and replayable
+      best.json                the best validated gait so far, self-contained and replayable (a run in
+                               worlds ends by choosing it in held-out worlds: evolve/holdout.py)
       plots/fitness.png        best and mean fitness per generation
       lock                     held (flock) by the process working in the directory
 
@@ -28,6 +29,7 @@ from gaitgen import __version__
 from gaitgen.errors import UsageError
 from gaitgen.evolve.config import RunConfig, differing_setting, resolved, resume_view
 from gaitgen.evolve.files import fitness_figure, read_checkpoint, run_lock, write_checkpoint, write_csv, write_toml
+from gaitgen.evolve.holdout import HOLDOUT_WORLDS, champion as pick_champion, holdout_worlds, score_holdout
 from gaitgen.evolve.optimizers import make_optimizer
 from gaitgen.gaits import Gait, Genome, load_gait
 from gaitgen.plotting import save_png
@@ -134,8 +136,12 @@ def _generations(config: RunConfig, gait: Gait, genome: Genome, episode: Episode
             report(Progress(generation + 1, config.generations, history[-1]["best"], history[-1]["mean"],
                             max(h["best"] for h in history), (len(genes) + 1) / (time.perf_counter() - started),
                             time.perf_counter() - clock))
-    if done == config.generations:  # nothing left to do: the files are those of the last generation
+    if (config.worlds or 1) > 1 and archive:  # the champion of a run in worlds: the best in held-out ones
+        score_holdout(evaluator, holdout_worlds(config.seed, gait, config.episode_s), archive)
         champion = _write_best(config, gait, genome, episode, archive, out)
+    elif done == config.generations:  # nothing left to do: the files are those of the last generation
+        champion = _write_best(config, gait, genome, episode, archive, out)
+    if done == config.generations:
         _plot(history, out / "plots" / "fitness.png", config)
     return {
         "best_fitness": champion["metrics"]["fitness"],
@@ -145,6 +151,8 @@ def _generations(config: RunConfig, gait: Gait, genome: Genome, episode: Episode
         "turning": bool(gait.turn),
         "validation_fell": champion["validation"]["fell"],
         "validation_fall_time_s": champion["validation"]["fall_time_s"],
+        "champion_generation": champion["generation"],
+        "holdout_fitness": champion.get("holdout"),
         "generations": config.generations,
         "evaluations": evaluations,
         "wall_s": time.perf_counter() - clock,
@@ -168,13 +176,15 @@ def generation_worlds(config: RunConfig, gait: Gait, generation: int) -> tuple:
 
 def _write_best(config: RunConfig, gait: Gait, genome: Genome, episode: EpisodeConfig,
                 archive: list[dict[str, Any]], out: Path) -> dict[str, Any]:
-    """best.json from the best validated candidate so far (the earliest of equals); returns it."""
-    champion = max(archive, key=lambda a: (a["validation"]["fitness"], -a["generation"]))
+    """best.json from the champion so far (`holdout.champion`: the best validated, or after a run in
+    worlds the best in held-out worlds); returns it."""
+    champion = pick_champion(archive)
     run = {"optimizer": config.optimizer, "seed": config.seed, "population": config.population}
+    holdout = {"worlds": HOLDOUT_WORLDS, "fitness": champion["holdout"]} if "holdout" in champion else None
     write_result(out / "best.json", result_data(
         gait=gait, genome=genome, genes=np.asarray(champion["genes"]), run=run, generation=champion["generation"],
         metrics=champion["metrics"], validation=champion["validation"], episode=episode,
-        validation_s=config.validate_s))
+        validation_s=config.validate_s, holdout=holdout))
     return champion
 
 
