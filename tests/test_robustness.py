@@ -155,6 +155,11 @@ def test_robustness_json_has_the_suite_s_figures(tmp_path, capsys) -> None:
     cases = {c["name"]: c for c in s["cases"]}
     assert not cases["nominal"]["fell"] and cases["push/front/3Ns/phase0"]["fell"]
     assert 0 < s["max_push_Ns"]["front"] < 3
+    # the shipped robust gait (closed loop, evolved crouched in worlds) takes the push that fells the test walk
+    assert main(["robustness", "frontal-robust", "--seconds", str(SECONDS), "--json", "--out", str(tmp_path / "r")]) == 0
+    robust = json.loads(capsys.readouterr().out)
+    assert not {c["name"]: c for c in robust["cases"]}["push/front/3Ns/phase0"]["fell"]
+    assert robust["max_push_Ns"]["front"] > s["max_push_Ns"]["front"] and robust["survived"] > s["survived"]
     assert {p.name for p in out.iterdir()} == {"push.png", "cases.csv", "robustness.json"}
     assert (out / "cases.csv").read_text().count("\n") == s["total"] + 1
     # gaitgen report: the suite as a section, alone or beside the run it belongs to
