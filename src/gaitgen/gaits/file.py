@@ -198,7 +198,7 @@ def _nearest(name: str, valid) -> str:
 
 
 def _parse(data: dict[str, Any], source: str, where: str) -> Gait:
-    network, genes, fitness = data["network"], data["genes"], data.get("fitness", {})
+    network, genes, fitness, worlds = data["network"], data["genes"], data.get("fitness", {}), data.get("worlds", {})
     side = tuple(network["joints"])
     return Gait(
         name=str(data["name"]),
@@ -226,11 +226,10 @@ def _parse(data: dict[str, Any], source: str, where: str) -> Gait:
         drift_weight=float(fitness.get("drift_weight", 0.0)),
         mirror_phase_range=_range(genes["mirror_phase"], f"{where}genes.mirror_phase") if "mirror_phase" in genes else None,
         sprint=sprint_factors(data.get("sprint"), where),
-        worlds=int(data.get("worlds", {}).get("count", 1)),
-        worlds_worst=int(data.get("worlds", {}).get("worst", 0)),
+        worlds=int(worlds.get("count", 1)), worlds_worst=int(worlds.get("worst", 0)),
         world_ranges=tuple((key, _range(value, f"{where}worlds.{key}") if value[0] != value[1] else
                             (float(value[0]), float(value[1])))
-                           for key, value in data.get("worlds", {}).items() if key not in ("count", "worst")),
+                           for key, value in worlds.items() if key not in ("count", "worst")),
         contact=_contact(data.get("feedback", {}).get("contact"), where),
         reflexes=tuple(_reflex(rule, f"{where}feedback.reflex[{k}]")
                        for k, rule in enumerate(data.get("feedback", {}).get("reflex", ()))),
