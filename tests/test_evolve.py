@@ -122,6 +122,7 @@ def test_bad_gait_files_are_named(tmp_path, capsys):
         "inverted.toml": (source.replace("tau = [0.045, 0.11]", "tau = [0.11, 0.045]"), "genes.tau"),
         "joint.toml": (source.replace('"LKneePitch", "LAnklePitch"]\n', '"LKneePitch", "LToe"]\n', 1), "LToe"),
         "broken.toml": ("name = [", "TOML"),
+        "worst.toml": (source + "\n[worlds]\ncount = 4\nworst = 0\n", "worlds.worst"),
         "unconnected.toml": ("\n".join(line for line in source.splitlines() if "[[network.connection]]" not in line
                                        and not line.startswith('joints = ["LHipPitch", "LKneePitch"]')
                                        and not line.startswith('joints = ["LKneePitch", "LAnklePitch"]')),
