@@ -266,3 +266,5 @@ def test_a_run_in_worlds_takes_its_champion_from_held_out_worlds(robot, tmp_path
     assert best["genes"] == winner["genes"] and best["generation"] == summary["champion_generation"]
     assert best["holdout"] == {"worlds": HOLDOUT_WORLDS, "fitness": float(scores.max())}
     assert summary["holdout_fitness"] == float(scores.max())
+    assert main(["report", str(tmp_path / "run"), "--out", str(tmp_path / "page.html")]) == 0  # the page says so
+    assert f'data-key="holdout.fitness">{scores.max():.6g}<' in (tmp_path / "page.html").read_text()

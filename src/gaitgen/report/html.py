@@ -121,9 +121,12 @@ def _best_section(best: dict[str, Any]) -> str:
     )
     head = (f"<tr><th>metric</th><th>episode ({_number(episode)} s)</th>"
             f"<th>validation ({_number(checked)} s)</th></tr>")
-    parts = [f"<h2>Best gait (generation {html.escape(str(best.get('generation', '?')))})</h2>",
-             f"<div class=\"side\"><div><h3>Metrics</h3><table>{head}{rows}</table></div>",
-             "<div><h3>Parameters</h3>" + _pairs_table(best["parameters"], key_prefix="parameters") + "</div>"]
+    parts = [f"<h2>Best gait (generation {html.escape(str(best.get('generation', '?')))})</h2>"]
+    if holdout := best.get("holdout"):  # a run in worlds: its champion was chosen in held-out worlds
+        parts.append(f"<p>Chosen in {int(holdout['worlds'])} held-out worlds: fitness "
+                     f"<span data-key=\"holdout.fitness\">{_number(holdout['fitness'])}</span> there.</p>")
+    parts += [f"<div class=\"side\"><div><h3>Metrics</h3><table>{head}{rows}</table></div>",
+              "<div><h3>Parameters</h3>" + _pairs_table(best["parameters"], key_prefix="parameters") + "</div>"]
     if best.get("offsets"):
         parts.append("<div><h3>Joint offsets (rad)</h3>" + _pairs_table(best["offsets"], key_prefix="offsets") + "</div>")
     parts.append("</div>")
