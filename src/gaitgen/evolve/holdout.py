@@ -23,11 +23,9 @@ HOLDOUT_KEY = 2**32 - 1  # the generator's key beside the seed: no run has that 
 
 def holdout_worlds(seed: int, gait, episode_s: float) -> tuple:
     """The nominal world and HOLDOUT_WORLDS - 1 drawn from the gait's ranges, the same for every run of the seed."""
-    from gaitgen.sim.evaluate import world_ranges
-    from gaitgen.sim.worlds import draw
+    from gaitgen.sim.evaluate import gait_worlds
 
-    rng = np.random.default_rng([seed, HOLDOUT_KEY])
-    return draw(rng, world_ranges(gait, episode_s), HOLDOUT_WORLDS, float(np.arctan2(*gait.target[::-1])))
+    return gait_worlds(gait, episode_s, HOLDOUT_WORLDS, [seed, HOLDOUT_KEY])
 
 
 def candidates(archive: list[dict[str, Any]]) -> list[dict[str, Any]]:

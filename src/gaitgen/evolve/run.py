@@ -167,11 +167,9 @@ def generation_worlds(config: RunConfig, gait: Gait, generation: int) -> tuple:
     number of workers and the Ray backend see the same worlds."""
     if (config.worlds or 1) <= 1:
         return ()
-    from gaitgen.sim.evaluate import world_ranges
-    from gaitgen.sim.worlds import draw
+    from gaitgen.sim.evaluate import gait_worlds
 
-    rng = np.random.default_rng([config.seed, generation])
-    return draw(rng, world_ranges(gait, config.episode_s), config.worlds, float(np.arctan2(*gait.target[::-1])))
+    return gait_worlds(gait, config.episode_s, config.worlds, [config.seed, generation])
 
 
 def _write_best(config: RunConfig, gait: Gait, genome: Genome, episode: EpisodeConfig,

@@ -25,7 +25,7 @@ from gaitgen.cpg.base import Oscillator
 from gaitgen.robots import RobotModel
 from gaitgen.sim.commands import CommandShaper, scheduled
 from gaitgen.sim.sensors import FSR_CELLS, fsr_key, inertial_key, joint_key, torso_angles
-from gaitgen.sim.state import StateLayout
+from gaitgen.sim.state import FULL, StateLayout
 from gaitgen.sim.timeline import EpisodeConfig
 
 
@@ -79,6 +79,19 @@ class StateSensors:
             col += cells.size + 1
         out[:, col : col + 3] = torso_angles(qpos[:, 3:7].T).T
         out[:, col + 3 :] = qvel[:, 3:6]  # a free joint's angular velocity is in the body frame
+        return out
+
+    def at_rest(self, models: list[mujoco.MjModel], state: np.ndarray) -> np.ndarray:
+        """Each row's readings of its reset state (rows, nstate) in its own model (one a row, the same
+        object for rows that share one): what a closed loop reads before its first tick."""
+        out, seen = np.empty((state.shape[0], len(self.keys))), {}
+        for row, model in enumerate(models):
+            if id(model) not in seen:
+                data = mujoco.MjData(model)
+                mujoco.mj_setState(model, data, state[row], FULL)
+                mujoco.mj_forward(model, data)
+                seen[id(model)] = self.read(state[row : row + 1], data.sensordata[None])[0]
+            out[row] = seen[id(model)]
         return out
 
 

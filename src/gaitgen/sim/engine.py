@@ -14,14 +14,13 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 
-import mujoco
 import numpy as np
 
 from gaitgen.cpg.base import Oscillator
 from gaitgen.robots import RobotModel
 from gaitgen.sim.closed_loop import CHECK_TICKS, ClosedLoop, Reflex, StateSensors, touch_model
 from gaitgen.sim.runner import OpenLoop, RolloutPhysics, StepPhysics, run_chunks, split
-from gaitgen.sim.state import FULL, initial_states
+from gaitgen.sim.state import initial_states
 from gaitgen.sim.task import Task
 from gaitgen.sim.timeline import EpisodeConfig
 from gaitgen.sim.trajectories import Recorder, Trajectories
@@ -123,10 +122,7 @@ def closed_loop(robot: RobotModel, joint_ids: np.ndarray, cpg: Oscillator, confi
 
 def _close_the_loop(robot, joint_ids, cpg, config, task, reflex, keep_qpos, physics, model, state) -> Trajectories:
     sensors = StateSensors(robot, model)
-    data = mujoco.MjData(model)
-    mujoco.mj_setState(model, data, state[0], FULL)
-    mujoco.mj_forward(model, data)
-    first = np.tile(sensors.read(state[:1], data.sensordata[None]), (state.shape[0], 1))
+    first = sensors.at_rest([model] * state.shape[0], state)
     source = ClosedLoop(robot, joint_ids, cpg, config, sensors, physics.touch, reflex, first)
     result = new_trajectories(robot, state.shape[0], config, keep_qpos)
     result.steps_simulated = run_chunks(physics, state, source, Recorder(robot, task, result, CHECK_TICKS),

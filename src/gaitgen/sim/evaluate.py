@@ -25,7 +25,7 @@ from gaitgen.sim.feedback import GaitFeedback
 from gaitgen.sim.task import Metrics, Task
 from gaitgen.sim.timeline import EpisodeConfig
 from gaitgen.sim.trajectories import Trajectories
-from gaitgen.sim.worlds import ClosedGait, Ranges, World, simulate
+from gaitgen.sim.worlds import ClosedGait, Ranges, World, draw, simulate
 
 
 def world_ranges(gait: Gait, episode_s: float) -> Ranges:
@@ -37,6 +37,13 @@ def world_ranges(gait: Gait, episode_s: float) -> Ranges:
     if "delay_ms" in table:
         fields["delay_ticks"] = tuple(int(round(ms / 10.0)) for ms in table["delay_ms"])
     return Ranges(**fields, push_time_s=(min(1.0, episode_s / 2), max(episode_s - 1.0, episode_s / 2)))
+
+
+def gait_worlds(gait: Gait, episode_s: float, count: int, key: list[int]) -> tuple[World, ...]:
+    """The nominal world and count - 1 drawn from the gait's ranges (bump fields along its target)
+    by a generator seeded with `key`: the same worlds wherever and whenever they are drawn."""
+    rng = np.random.default_rng(key)
+    return draw(rng, world_ranges(gait, episode_s), count, float(np.arctan2(*gait.target[::-1])))
 
 
 class Evaluator:

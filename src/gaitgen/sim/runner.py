@@ -123,7 +123,7 @@ class RolloutPhysics:
 
     def _run(self, rows: np.ndarray, state: np.ndarray, control: np.ndarray) -> np.ndarray:
         rows_n, nstep = state.shape[0], control.shape[1]
-        chunk = max(1, -(-rows_n // self.workers)) if self.per_thread else max(1, rows_n // (self.workers * 10))
+        chunk = max(1, -(-rows_n // self.workers)) if self.per_thread else None  # None: rollout's own default
         model = self.model_for(rows)
         states = np.empty((rows_n, nstep, state.shape[1]))
         sensordata = np.empty((rows_n, nstep, self.model.nsensordata))

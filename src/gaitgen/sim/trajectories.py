@@ -100,7 +100,7 @@ class Recorder:
         self.layout = StateLayout.of(robot.model)
         self._states: list[np.ndarray] = []
         self._controls: list[np.ndarray] = []
-        self._c0, self._stops = 0, None
+        self._c0, self._whole, self._stops = 0, None, None  # a gathered chunk: its start, states, checks
 
     def started(self, rows: np.ndarray, c0: int, state: np.ndarray) -> None:
         """Rows `rows` start a chunk at step c0 from `state` (rows, nstate)."""

@@ -35,7 +35,7 @@ from gaitgen.robots.biped import FLOOR_CONTACT
 from gaitgen.sim.closed_loop import CHECK_TICKS, ClosedLoop, StateSensors, touch_model
 from gaitgen.sim.engine import new_trajectories
 from gaitgen.sim.runner import OpenLoop, RolloutPhysics, run_chunks
-from gaitgen.sim.state import FULL, initial_states
+from gaitgen.sim.state import initial_states
 from gaitgen.sim.task import Task
 from gaitgen.sim.timeline import EpisodeConfig
 from gaitgen.sim.trajectories import Recorder, Trajectories
@@ -273,16 +273,9 @@ def _closed_source(robot: RobotModel, loop: ClosedGait, config: EpisodeConfig, p
     """`engine.closed_loop`'s source on this group's physics: each row's first readings those of the
     reset pose in its own world (the FSRs weigh its masses on its slope)."""
     sensors = StateSensors(robot, physics.models[0])
-    first, seen = np.empty((state.shape[0], len(sensors.keys))), {}
-    for row, model in enumerate(physics.models):
-        if id(model) not in seen:
-            data = mujoco.MjData(model)
-            mujoco.mj_setState(model, data, state[row], FULL)
-            mujoco.mj_forward(model, data)
-            seen[id(model)] = sensors.read(state[row : row + 1], data.sensordata[None])[0]
-        first[row] = seen[id(model)]
     cpg, reflex = loop.make(rows)
-    return ClosedLoop(robot, loop.joint_ids, cpg, config, sensors, physics.touch, reflex, first)
+    return ClosedLoop(robot, loop.joint_ids, cpg, config, sensors, physics.touch, reflex,
+                      sensors.at_rest(physics.models, state))
 
 
 def _store(whole: Trajectories, part: Trajectories, rows: np.ndarray) -> None:
