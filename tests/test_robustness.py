@@ -240,7 +240,7 @@ def test_fitness_in_worlds_is_the_mean_over_them_and_the_rest_is_the_nominal_wor
     assert (one / "best.json").read_text() == (two / "best.json").read_text()
 
 
-def test_a_run_in_worlds_takes_its_champion_from_held_out_worlds(robot, tmp_path):
+def test_a_run_in_worlds_takes_its_champion_from_held_out_worlds(robot, tmp_path, capsys):
     from gaitgen.evolve.files import read_checkpoint
     from gaitgen.evolve.holdout import CANDIDATES, HOLDOUT_WORLDS, candidates, holdout_worlds
     from gaitgen.evolve.run import RunConfig, evolve, generation_worlds
@@ -268,3 +268,7 @@ def test_a_run_in_worlds_takes_its_champion_from_held_out_worlds(robot, tmp_path
     assert summary["holdout_fitness"] == float(scores.max())
     assert main(["report", str(tmp_path / "run"), "--out", str(tmp_path / "page.html")]) == 0  # the page says so
     assert f'data-key="holdout.fitness">{scores.max():.6g}<' in (tmp_path / "page.html").read_text()
+    capsys.readouterr()
+    assert main(["evolve", "--out", str(tmp_path / "run"), "--resume"]) == 0  # and evolve prints it
+    assert (f"champion: generation {winner['generation']}, chosen in held-out worlds (fitness {scores.max():.3f} m"
+            in capsys.readouterr().out)

@@ -76,6 +76,9 @@ def cmd_evolve(args: argparse.Namespace) -> None:
         print(f"best fitness {s['best_fitness']:.3f} {unit} over {config.episode_s:g} s; validated "
               f"{s['best_validated_fitness']:.3f} {unit} over {config.validate_s:g} s "
               + (f"(fell at {s['validation_fall_time_s']:.2f} s)" if s["validation_fell"] else f"({rate}, no fall)"))
+        if s["holdout_fitness"] is not None:
+            print(f"champion: generation {s['champion_generation']}, chosen in held-out worlds "
+                  f"(fitness {s['holdout_fitness']:.3f} {unit} there)")
         print(f"{s['generations']} generations, {s['evaluations']} evaluations, {s['wall_s']:.1f} s")
         print(f"wrote {s['out']}/ (best.json, history.csv, run.toml, plots/fitness.png)")
         print(f"replay it: gaitgen replay {s['best']} --seconds 30 --video {s['out']}/walk.mp4")
