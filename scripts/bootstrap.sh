@@ -2,6 +2,7 @@
 # Set up (or reuse) .venv at the repository root with gaitgen installed editable.
 #   scripts/bootstrap.sh          the tool
 #   scripts/bootstrap.sh --test   the tool and what the tests need (pytest, Ray, qi, PyBullet)
+# Versions come from constraints.txt (the ones the shipped results and documented figures were made with).
 # Debian packages (headless EGL rendering) are installed only when missing. Safe to run again: it only does what is not done yet.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -29,9 +30,9 @@ fi
 stamp=.venv/.gaitgen-installed
 extras=""
 [ "$want_tests" = "--test" ] && extras="[test,ray,nao,pybullet]"
-if [ ! -f "$stamp$extras" ] || [ pyproject.toml -nt "$stamp$extras" ]; then
+if [ ! -f "$stamp$extras" ] || [ pyproject.toml -nt "$stamp$extras" ] || [ constraints.txt -nt "$stamp$extras" ]; then
   echo "bootstrap: installing gaitgen$extras into .venv" >&2
   .venv/bin/python -m pip install -q --disable-pip-version-check --upgrade pip 2>/dev/null || true
-  .venv/bin/python -m pip install -q --disable-pip-version-check -e ".$extras"
+  .venv/bin/python -m pip install -q --disable-pip-version-check -c constraints.txt -e ".$extras"
   touch "$stamp$extras"
 fi

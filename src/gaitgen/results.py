@@ -15,6 +15,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+import mujoco
 import numpy as np
 
 from gaitgen import __version__
@@ -82,14 +83,17 @@ class Result:
 
 def result_data(*, gait: Gait, genome: Genome, genes: np.ndarray, run: dict[str, Any], generation: int,
                 metrics: dict[str, Any], validation: dict[str, Any], episode: EpisodeConfig,
-                validation_s: float, holdout: dict[str, Any] | None = None) -> dict[str, Any]:
+                validation_s: float, holdout: dict[str, Any] | None = None, trials: dict[str, Any] | None = None,
+                long: dict[str, Any] | None = None) -> dict[str, Any]:
     """The JSON of a result; `run` holds the run's settings (optimizer, seed, population); `holdout`
-    the champion's score in held-out worlds, when it was chosen there."""
+    the champion's score in held-out worlds, when it was chosen there; `trials` what it did from
+    perturbed starts over the validation episode, `long` over the long episode (`evolve/champion.py`)."""
     params = {name: float(column[0]) for name, column in genome.decode(np.asarray(genes)[None]).items()}
     resolved = offsets(gait, {k: np.array([v]) for k, v in params.items()})
     return {
         "format": RESULT_FORMAT,
         "gaitgen_version": __version__,
+        "versions": versions(),
         "robot": load().biped.name,
         "gait": {"name": gait.name, "toml": gait.source},
         "oscillator": genome.kind,
@@ -102,9 +106,15 @@ def result_data(*, gait: Gait, genome: Genome, genes: np.ndarray, run: dict[str,
         "episode_s": episode.episode_s,
         "settle_s": episode.settle_s,
         "metrics": metrics,
-        "validation": {"episode_s": validation_s, **validation},
+        "validation": {"episode_s": validation_s, **validation, **({"trials": trials} if trials else {})},
+        **({"long_episode": long} if long else {}),
         **({"holdout": holdout} if holdout else {}),
     }
+
+
+def versions() -> dict[str, str]:
+    """The versions a result was made with: the same seed gives the same file only with these."""
+    return {"gaitgen": __version__, "mujoco": mujoco.__version__, "numpy": np.__version__}
 
 
 def write_result(path: Path, data: dict[str, Any]) -> None:

@@ -7,8 +7,11 @@ from pathlib import Path
 from typing import Any
 
 from gaitgen.cli.support import command, emit
-from gaitgen.options import positive
+from gaitgen.options import number, positive, within
 from gaitgen.errors import UsageError
+
+
+MAX_TRIALS = 1000  # perturbed starts of one replay
 
 
 def output(flag: str, suffix: str):
@@ -37,6 +40,10 @@ def cmd_replay(args: argparse.Namespace) -> None:
     else:
         metrics, traj = replay(result, args.seconds, keep_qpos=video is not None)
     summary = {"name": result.name, "gait": result.gait.name, "seconds": args.seconds, **metrics.row(0)}
+    if args.trials:
+        from gaitgen.playback.replay import replay_trials
+
+        summary.update(replay_trials(result, args.seconds, args.trials, args.trial_seed, args.workers))
     if table is not None:
         columns, data = tick_table(result, traj, commands)
         write_csv(table, columns, data)
@@ -54,6 +61,11 @@ def cmd_replay(args: argparse.Namespace) -> None:
         print(f"{s['gait']} over {s['seconds']:g} s: {s['speed_mps']:.3f} m/s, {s['distance_m']:.2f} m along the "
               f"target, drift {s['drift_m']:.3f} m, heading change {s['heading_change_rad']:+.2f} rad ({s['yaw_rate_rps']:+.3f} rad/s), {fall}")
         print(f"fitness {s['fitness']:.3f}, cost of transport {s['cost_of_transport']:.2f}")
+        if "survived" in s:
+            first = f", first fall at {s['first_fall_s']:.2f} s" if s["first_fall_s"] is not None else ""
+            print(f"perturbed starts (joint angles + N(0, {s['sigma_rad']:g} rad), seed {s['trial_seed']}): survived "
+                  f"{s['survived']} of {s['trials']}{first}; speed median {s['speed_median_mps']:.3f}, "
+                  f"minimum {s['speed_min_mps']:.3f} m/s; yaw rate median {s['yaw_rate_median_rps']:+.3f} rad/s")
         if "csv" in s:
             print(f"wrote {s['csv']} ({s['csv_rows']} rows, one a 10 ms tick)")
         if "video" in s:
@@ -68,6 +80,13 @@ def _add_replay(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--seconds", type=positive(float, "--seconds"), default=30.0, help="episode (default 30)")
     parser.add_argument("--video", metavar="PATH.mp4", type=output("--video", ".mp4"),
                         help="write a video following the robot")
+    parser.add_argument("--trials", type=within(int, "--trials", 1, MAX_TRIALS), default=0, metavar="N",
+                        help="also run N perturbed starts (joint angles + N(0, 1e-4 rad), the last with the solver's "
+                             "warm start kept): survived N of N, speed median and minimum")
+    parser.add_argument("--trial-seed", type=within(int, "--trial-seed", 0, 2**31 - 1), default=0, metavar="S",
+                        help="seed of the perturbed starts (default 0)")
+    parser.add_argument("--workers", type=within(int, "--workers", 1), default=2,
+                        help="threads for the trials (default 2; the numbers do not depend on it)")
     parser.add_argument("--csv", metavar="PATH.csv", type=output("--csv", ".csv"),
                         help="write one row a control tick (10 ms) up to the fall or the end: t_s (from the end of "
                              "the settle, so negative during it), torso x_m, y_m, z_m, yaw_rad, then each gait "
@@ -123,7 +142,7 @@ def _add_race(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_export(args: argparse.Namespace) -> None:
-    from gaitgen.playback.export import gait_motion
+    from gaitgen.playback.export import checked_export
     from gaitgen.playback.motion import write_motion
     from gaitgen.results import read_result
     from gaitgen.robots import load
@@ -133,29 +152,37 @@ def cmd_export(args: argparse.Namespace) -> None:
     if path.suffix != ".motion":
         raise UsageError(f"--motion must end in .motion (Webots reads that), got {args.motion}")
     result = read_result(Path(args.result))
-    export = gait_motion(load(), result, args.periods, args.step_ms / 1000)
+    export = checked_export(load(), result, args.seconds, args.step_ms / 1000)  # refused if it falls
     write_motion(path, export.motion)
+    check = export.check.row(0)
     summary: dict[str, Any] = {
         "motion": str(path), "gait": result.gait.name, "joints": len(export.motion.joints),
-        "poses": len(export.motion.times), "period_s": export.period_s, "periods": args.periods,
-        "duration_s": export.motion.duration, "cut_at_s": export.start_s,
+        "poses": len(export.motion.times), "duration_s": export.motion.duration, "seconds": export.seconds,
+        "settle_s": result.settle_s, "tau_factors": list(export.tau_factors),
+        "checked": {"fell": check["fell"], "distance_m": check["distance_m"], "speed_mps": check["speed_mps"]},
     }
 
     def human(s: dict[str, Any]) -> None:
-        print(f"wrote {s['motion']}: {s['periods']} periods of {s['gait']} ({s['period_s']:.3f} s each), "
-              f"{s['poses']} poses of {s['joints']} joints over {s['duration_s']:.3f} s (loops)")
+        sprint = f", tau x {' -> '.join(f'{f:g}' for f in s['tau_factors'])}" if s["tau_factors"] else ""
+        print(f"wrote {s['motion']}: {s['gait']} from the stand pose, {s['settle_s']:g} s settle + {s['seconds']:g} s "
+              f"of walk{sprint}, {s['poses']} poses of {s['joints']} joints over {s['duration_s']:.3f} s (play it once)")
+        print(f"checked: played in simulation it did not fall, {s['checked']['distance_m']:.2f} m "
+              f"({s['checked']['speed_mps']:.3f} m/s)")
 
     emit(summary, args.json, human)
 
 
 def _add_export(sub: argparse._SubParsersAction) -> None:
-    parser = command(sub, "export", "write a result's gait as a Webots .motion keyframe file", cmd_export)
+    from gaitgen.options import number
+
+    parser = command(sub, "export", "write a result's gait as a Webots .motion keyframe file (checked in simulation "
+                     "first: one that falls is refused)", cmd_export)
     parser.add_argument("result", metavar="RESULT.json")
     parser.add_argument("--motion", required=True, metavar="PATH.motion", help="the .motion file to write")
-    parser.add_argument("--periods", type=positive(int, "--periods"), default=4,
-                        help="whole gait periods in the (looping) motion (default 4)")
-    parser.add_argument("--step-ms", type=positive(float, "--step-ms"), default=40.0,
-                        help="keyframe spacing in ms (default 40, rounded to fit the periods)")
+    parser.add_argument("--seconds", type=positive(float, "--seconds"), default=30.0,
+                        help="walk after the settle, from the stand pose; the check plays it all (default 30)")
+    parser.add_argument("--step-ms", type=number(float, "--step-ms", 0, 1000.0, above=True), default=10.0,
+                        help="keyframe spacing in ms (default 10, one control tick: the gait's own commands)")
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:

@@ -47,11 +47,3 @@ def score_holdout(evaluator, worlds: tuple, archive: list[dict[str, Any]]) -> No
         entry.pop("holdout", None)
     for entry, value in zip(chosen, fitness):
         entry["holdout"] = float(value)
-
-
-def champion(archive: list[dict[str, Any]]) -> dict[str, Any]:
-    """The best held-out candidate if the run chose one, else the best validated (the earliest of equals)."""
-    scored = [a for a in archive if "holdout" in a]
-    if scored:
-        return max(scored, key=lambda a: (a["holdout"], -a["generation"]))
-    return max(archive, key=lambda a: (a["validation"]["fitness"], -a["generation"]))

@@ -29,7 +29,8 @@ from gaitgen import __version__
 from gaitgen.errors import UsageError
 from gaitgen.evolve.config import RunConfig, differing_setting, resolved, resume_view
 from gaitgen.evolve.files import fitness_figure, read_checkpoint, run_lock, write_checkpoint, write_csv, write_toml
-from gaitgen.evolve.holdout import HOLDOUT_WORLDS, champion as pick_champion, holdout_worlds, score_holdout
+from gaitgen.evolve.champion import champion as pick_champion, checker
+from gaitgen.evolve.holdout import HOLDOUT_WORLDS, holdout_worlds, score_holdout
 from gaitgen.evolve.optimizers import make_optimizer
 from gaitgen.gaits import Gait, Genome, load_gait
 from gaitgen.plotting import save_png
@@ -128,7 +129,8 @@ def _generations(config: RunConfig, gait: Gait, genome: Genome, episode: Episode
             "evaluations": evaluations, "wall_s": time.perf_counter() - clock,
         })
         write_csv(out / "history.csv", history)
-        champion = _write_best(config, gait, genome, episode, archive, out)
+        champion = _write_best(config, gait, genome, episode, archive, out,
+                               checker(evaluator, config.seed, config.validate_s, final=False))
         if time.perf_counter() - plotted >= PLOT_EVERY_S or generation + 1 == config.generations:
             _plot(history, out / "plots" / "fitness.png", config)
             plotted = time.perf_counter()
@@ -138,9 +140,9 @@ def _generations(config: RunConfig, gait: Gait, genome: Genome, episode: Episode
                             time.perf_counter() - clock))
     if (config.worlds or 1) > 1 and archive:  # the champion of a run in worlds: the best in held-out ones
         score_holdout(evaluator, holdout_worlds(config.seed, gait, config.episode_s), archive)
-        champion = _write_best(config, gait, genome, episode, archive, out)
-    elif done == config.generations:  # nothing left to do: the files are those of the last generation
-        champion = _write_best(config, gait, genome, episode, archive, out)
+    # the final choice: the checks of every generation and the long episode (`evolve/champion.py`)
+    champion = _write_best(config, gait, genome, episode, archive, out,
+                           checker(evaluator, config.seed, config.validate_s, final=True))
     if done == config.generations:
         _plot(history, out / "plots" / "fitness.png", config)
     return {
@@ -152,6 +154,8 @@ def _generations(config: RunConfig, gait: Gait, genome: Genome, episode: Episode
         "validation_fell": champion["validation"]["fell"],
         "validation_fall_time_s": champion["validation"]["fall_time_s"],
         "champion_generation": champion["generation"],
+        "trials": champion.get("trials"),
+        "long_episode": champion.get("long"),
         "holdout_fitness": champion.get("holdout"),
         "generations": config.generations,
         "evaluations": evaluations,
@@ -173,16 +177,16 @@ def generation_worlds(config: RunConfig, gait: Gait, generation: int) -> tuple:
 
 
 def _write_best(config: RunConfig, gait: Gait, genome: Genome, episode: EpisodeConfig,
-                archive: list[dict[str, Any]], out: Path) -> dict[str, Any]:
-    """best.json from the champion so far (`holdout.champion`: the best validated, or after a run in
-    worlds the best in held-out worlds); returns it."""
-    champion = pick_champion(archive)
+                archive: list[dict[str, Any]], out: Path, check) -> dict[str, Any]:
+    """best.json from the champion so far (`champion.champion`: the best validated, or after a run in
+    worlds the best in held-out worlds, that passes `check`); returns it."""
+    champion = pick_champion(archive, check)
     run = {"optimizer": config.optimizer, "seed": config.seed, "population": config.population}
     holdout = {"worlds": HOLDOUT_WORLDS, "fitness": champion["holdout"]} if "holdout" in champion else None
     write_result(out / "best.json", result_data(
         gait=gait, genome=genome, genes=np.asarray(champion["genes"]), run=run, generation=champion["generation"],
         metrics=champion["metrics"], validation=champion["validation"], episode=episode,
-        validation_s=config.validate_s, holdout=holdout))
+        validation_s=config.validate_s, holdout=holdout, trials=champion.get("trials"), long=champion.get("long")))
     return champion
 
 

@@ -14,6 +14,7 @@ from gaitgen.sim.evaluate import Evaluator
 from gaitgen.sim.posture import heading
 from gaitgen.sim.task import Metrics
 from gaitgen.sim.trajectories import Trajectories
+from gaitgen.sim.trials import summary
 from gaitgen.storage import atomic_write
 
 
@@ -23,6 +24,17 @@ def replay(result: Result, seconds: float, keep_qpos: bool = False) -> tuple[Met
     try:
         traj = evaluator.trajectories(result.genes[None], keep_qpos=keep_qpos)
         return evaluator.score(traj), traj
+    finally:
+        evaluator.close()
+
+
+def replay_trials(result: Result, seconds: float, count: int, seed: int, workers: int = 2) -> dict:
+    """The result from `count` perturbed starts over `seconds` (`sim.trials`: joint angles + N(0, 1e-4
+    rad) drawn from (seed, k), the last with the solver's warm start kept): survived, and the median
+    and minimum of speed, yaw rate and fitness."""
+    evaluator = Evaluator(load(), result.gait, result.oscillator, result.episode(seconds), workers=workers)
+    try:
+        return {**summary(evaluator.trials(result.genes, seconds, count, [seed])), "trial_seed": seed}
     finally:
         evaluator.close()
 

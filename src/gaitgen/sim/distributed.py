@@ -27,6 +27,7 @@ from gaitgen.robots import ROBOTS, RobotModel, load
 from gaitgen.sim.evaluate import Evaluator
 from gaitgen.sim.task import Metrics
 from gaitgen.sim.timeline import EpisodeConfig
+from gaitgen.sim.trials import SIGMA_RAD
 
 # Tasks per cluster CPU by default. Each task pays a fixed cost (its CPG integration steps
 # through every tick, whatever the chunk's size), which outweighed the better balance of 2
@@ -103,8 +104,11 @@ class RayEvaluator:
         self._last: tuple[np.ndarray, EpisodeConfig] | None = None
         self.worlds: tuple = ()  # set per generation by the run, sent with every task
         self._task = self._ray.remote(num_cpus=1, max_retries=max_retries)(evaluate_chunk)
+        self._local: Evaluator | None = None  # for the champion's checks (`trials`, `nominal`)
 
     def close(self) -> None:
+        if self._local is not None:
+            self._local.close()
         if self._owns_connection and self._ray.is_initialized():
             self._ray.shutdown()
         self._owns_connection = False
@@ -139,6 +143,22 @@ class RayEvaluator:
             return self(genes[index : index + 1], dataclasses.replace(config, episode_s=episode_s))
         finally:
             self.worlds = worlds
+
+    def trials(self, genes: np.ndarray, episode_s: float, count: int, key: list[int],
+               sigma_rad: float = SIGMA_RAD) -> Metrics:
+        """A champion's perturbed starts, run here on the head (a few episodes; the numbers of the
+        local backend, as every episode is deterministic per candidate)."""
+        return self._here().trials(genes, episode_s, count, key, sigma_rad)
+
+    def nominal(self, genes: np.ndarray, episode_s: float) -> Metrics:
+        return self._here().nominal(genes, episode_s)
+
+    def _here(self) -> Evaluator:
+        if self._local is None:
+            robot = load(self.spec.robot)
+            gait = parse_gait(self.spec.gait_source, self.spec.gait_name, robot)
+            self._local = Evaluator(robot, gait, self.spec.oscillator, self.config, workers=1)
+        return self._local
 
     def _get(self, ref: Any, part: slice) -> tuple[Metrics, int]:
         try:

@@ -25,6 +25,7 @@ from gaitgen.sim.feedback import GaitFeedback
 from gaitgen.sim.task import Metrics, Task
 from gaitgen.sim.timeline import EpisodeConfig
 from gaitgen.sim.trajectories import Trajectories
+from gaitgen.sim.trials import SIGMA_RAD, trial_worlds
 from gaitgen.sim.worlds import ClosedGait, Ranges, World, draw, simulate
 
 
@@ -103,18 +104,7 @@ class Evaluator:
         mean over the worlds (or over its `[worlds] worst` worst ones: a walk that falls in one
         world of four then loses what it gains in the others), the other metrics the nominal world's."""
         k, population = len(self.worlds), len(genes)
-        worlds = [world for _ in range(population) for world in self.worlds]
-        if self.gait.closed_loop:
-            def make(rows: np.ndarray):
-                params = self.genome.decode(genes[rows // k])
-                return self.genome.build(params), GaitFeedback(self.gait, params, self.robot, feedback_keys(self.robot))
-
-            traj = simulate(self.robot, worlds, config, self.task, loop=ClosedGait(self.joint_ids, make),
-                            workers=self.engine.workers)
-        else:
-            commands = np.repeat(self.commands(genes, config), k, axis=0)
-            traj = simulate(self.robot, worlds, config, self.task, commands=commands, workers=self.engine.workers)
-        self.steps_simulated += traj.steps_simulated
+        traj = self.in_each(genes, self.worlds, config)
         nominal = np.arange(population) * k
         self._last = (genes, config, traj.rows(nominal))
         every = self.task.score(traj)
@@ -123,6 +113,35 @@ class Evaluator:
         worst = self.gait.worlds_worst or k
         chosen["fitness"] = np.sort(every.fitness.reshape(population, k), axis=1)[:, : min(worst, k)].mean(axis=1)
         return Metrics(**chosen)
+
+    def in_each(self, genes: np.ndarray, worlds: tuple[World, ...], config: EpisodeConfig) -> Trajectories:
+        """Every candidate of `genes` in every one of `worlds`: one row each, candidate by candidate."""
+        k, population = len(worlds), len(genes)
+        rows_worlds = [world for _ in range(population) for world in worlds]
+        if self.gait.closed_loop:
+            def make(rows: np.ndarray):
+                params = self.genome.decode(genes[rows // k])
+                return self.genome.build(params), GaitFeedback(self.gait, params, self.robot, feedback_keys(self.robot))
+
+            traj = simulate(self.robot, rows_worlds, config, self.task, loop=ClosedGait(self.joint_ids, make),
+                            workers=self.engine.workers)
+        else:
+            commands = np.repeat(self.commands(genes, config), k, axis=0)
+            traj = simulate(self.robot, rows_worlds, config, self.task, commands=commands, workers=self.engine.workers)
+        self.steps_simulated += traj.steps_simulated
+        return traj
+
+    def trials(self, genes: np.ndarray, episode_s: float, count: int, key: list[int],
+               sigma_rad: float = SIGMA_RAD) -> Metrics:
+        """One candidate (genes (n,)) from `count` perturbed starts of the nominal world (`sim.trials`),
+        over `episode_s`: one metrics row a trial."""
+        config = dataclasses.replace(self.config, episode_s=episode_s)
+        return self.score(self.in_each(np.atleast_2d(genes)[:1], trial_worlds(count, key, sigma_rad), config))
+
+    def nominal(self, genes: np.ndarray, episode_s: float) -> Metrics:
+        """One candidate (genes (n,)) over `episode_s` in the nominal world, from t = 0 (a replay's numbers)."""
+        config = dataclasses.replace(self.config, episode_s=episode_s)
+        return self.score(self.in_each(np.atleast_2d(genes)[:1], (World(),), config))
 
     def validate(self, index: int, episode_s: float) -> Metrics:
         """Candidate `index` of the last call, its episode continued to `episode_s` seconds in the

@@ -101,14 +101,19 @@ class RolloutPhysics:
 
     `sensors`: keep each row's sensor readings after its chunk's last step (`touch(rows)`), for a
     closed loop; `per_thread`: one rollout task a thread, for chunks too short to share out in
-    rollout's default small tasks (a one-tick chunk runs 13 % faster). Subclasses may give each
-    row its own model (`model_for`) or change the state and controls a chunk starts with (`start`).
+    rollout's default small tasks (a one-tick chunk runs 13 % faster); `keep_warm`: step each row
+    in Python on an MjData of its own that lives from chunk to chunk, so the solver's warm start
+    carries over as in a plain MuJoCo loop (rollout starts every call cold): the check that a walk
+    does not depend on where the chunks fall. Subclasses may give each row its own model
+    (`model_for`) or change the state and controls a chunk starts with (`start`).
     """
 
-    def __init__(self, model: mujoco.MjModel, workers: int, sensors: bool = False, per_thread: bool = False) -> None:
+    def __init__(self, model: mujoco.MjModel, workers: int, sensors: bool = False, per_thread: bool = False,
+                 keep_warm: bool = False) -> None:
         if workers < 1:
             raise ValueError(f"workers must be >= 1, got {workers}")
         self.model, self.workers, self.sensors, self.per_thread = model, workers, sensors, per_thread
+        self.keep_warm, self._kept = keep_warm, {}
         self._datas = [mujoco.MjData(model) for _ in range(workers)]
         self._pool = rollout.Rollout(nthread=workers)
         self._thread = ThreadPoolExecutor(max_workers=1, thread_name_prefix="physics")
@@ -127,12 +132,29 @@ class RolloutPhysics:
         model = self.model_for(rows)
         states = np.empty((rows_n, nstep, state.shape[1]))
         sensordata = np.empty((rows_n, nstep, self.model.nsensordata))
-        self._pool.rollout(model if isinstance(model, list) else [model] * rows_n, self._datas,
-                           np.ascontiguousarray(state), np.ascontiguousarray(control), nstep=nstep,
-                           chunk_size=chunk, state=states, sensordata=sensordata, skip_checks=True)
+        if self.keep_warm:
+            self._step_kept(rows, model, state, control, states, sensordata)
+        else:
+            self._pool.rollout(model if isinstance(model, list) else [model] * rows_n, self._datas,
+                               np.ascontiguousarray(state), np.ascontiguousarray(control), nstep=nstep,
+                               chunk_size=chunk, state=states, sensordata=sensordata, skip_checks=True)
         if self.sensors:
             self.rows, self.sensordata = rows, sensordata[:, -1]
         return states
+
+    def _step_kept(self, rows: np.ndarray, model, state: np.ndarray, control: np.ndarray, states: np.ndarray,
+                   sensordata: np.ndarray) -> None:
+        """`keep_warm`'s chunk: each row's own MjData set to the chunk's first state (which a push may
+        have changed) and stepped, its warm start left as the last step put it."""
+        for k, row in enumerate(rows):
+            row_model = model[k] if isinstance(model, list) else model
+            data = self._kept.setdefault(int(row), mujoco.MjData(row_model))
+            mujoco.mj_setState(row_model, data, state[k], FULL)
+            for s in range(control.shape[1]):
+                data.ctrl[:] = control[k, s]
+                mujoco.mj_step(row_model, data)
+                mujoco.mj_getState(row_model, data, states[k, s], FULL)
+                sensordata[k, s] = data.sensordata
 
     def touch(self, rows: np.ndarray) -> np.ndarray:
         """The readings of these rows after their last chunk (rows: a sorted subset of the last chunk's)."""

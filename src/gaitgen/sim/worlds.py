@@ -12,6 +12,8 @@ slopes and pushes, and a batch of candidates run in them through the one chunk l
 - **Push**: at `time_s` after the settle the torso's free joint gets an instant change of linear
   velocity of impulse / total mass (the whole tree moves with it: exactly that impulse); a chunk
   boundary is put on that tick.
+- **Start**: the stand pose's joint angles perturbed (`sim.state.Start`); **warm start**: the
+  solver's warm start kept from step to step (`RolloutPhysics(keep_warm=True)`), not cleared at chunks.
 
 `simulate(robot, worlds, config, task, commands=... | loop=...)`: one episode per world, one
 `Trajectories` row each. Worlds are grouped by model structure (bump count) and push tick, a group
@@ -35,7 +37,7 @@ from gaitgen.robots.biped import FLOOR_CONTACT
 from gaitgen.sim.closed_loop import CHECK_TICKS, ClosedLoop, StateSensors, touch_model
 from gaitgen.sim.engine import new_trajectories
 from gaitgen.sim.runner import OpenLoop, RolloutPhysics, run_chunks
-from gaitgen.sim.state import initial_states
+from gaitgen.sim.state import Start, initial_states
 from gaitgen.sim.task import Task
 from gaitgen.sim.timeline import EpisodeConfig
 from gaitgen.sim.trajectories import Recorder, Trajectories
@@ -99,13 +101,15 @@ class World:
     slope_deg: float = 0.0
     slope_direction_rad: float = 0.0  # the direction the floor rises in
     push: Push | None = None
+    start: Start | None = None
+    warm_start: bool = False
 
     def boxes(self) -> tuple[Box, ...]:
         return self.bumps.boxes() if isinstance(self.bumps, BumpField) else tuple(self.bumps)
 
     def physical(self) -> World:
-        """This world without what does not change the model (push, delay): the key of its model."""
-        return dataclasses.replace(self, push=None, delay_ticks=0)
+        """This world without what does not change the model (push, delay, start): the key of its model."""
+        return dataclasses.replace(self, push=None, delay_ticks=0, start=None, warm_start=False)
 
     def gravity(self, g: float) -> np.ndarray:
         """Gravity in the floor frame on a slope rising `slope_deg` along `slope_direction_rad`."""
@@ -189,8 +193,8 @@ class WorldPhysics(RolloutPhysics):
     pushes applied to the state a chunk starts from, the controls delayed."""
 
     def __init__(self, robot: RobotModel, models: list[mujoco.MjModel], worlds: Sequence[World],
-                 push_steps: np.ndarray, workers: int, touch: bool) -> None:
-        super().__init__(models[0], workers, sensors=touch)
+                 push_steps: np.ndarray, workers: int, touch: bool, keep_warm: bool = False) -> None:
+        super().__init__(models[0], workers, sensors=touch, keep_warm=keep_warm)
         self.models, self._single = models, all(m is models[0] for m in models)
         self.push_steps, self._kick = push_steps, np.zeros((len(worlds), 3))
         for row, (world, model) in enumerate(zip(worlds, models)):
@@ -239,18 +243,19 @@ def simulate(robot: RobotModel, worlds: Sequence[World], config: EpisodeConfig, 
     steps = np.array([push_step(robot, world, config) for world in worlds])
     # rows that run as one batch: models of one structure and, in open loop, one push step (a push
     # is a chunk boundary, which starts the solver cold; every tick of a closed loop is one anyway)
-    groups: dict[tuple[int, int], list[int]] = {}
+    groups: dict[tuple[int, int, bool], list[int]] = {}
     for row, world in enumerate(worlds):
         if (key := world.physical()) not in models:
             models[key] = world.model(robot, sensors=loop is not None)
-        groups.setdefault((models[key].ngeom, int(steps[row]) if loop is None else 0), []).append(row)
+        groups.setdefault((models[key].ngeom, int(steps[row]) if loop is None else 0, world.warm_start), []).append(row)
     whole = new_trajectories(robot, len(worlds), config, keep_qpos)
-    for (_, step), rows in groups.items():
+    for (_, step, warm), rows in groups.items():
         part = new_trajectories(robot, len(rows), config, keep_qpos)
         physics = WorldPhysics(robot, [models[worlds[r].physical()] for r in rows], [worlds[r] for r in rows],
-                               steps[rows], workers, touch=loop is not None)
+                               steps[rows], workers, touch=loop is not None, keep_warm=warm)
         try:
-            state, per_chunk = initial_states(robot, len(rows)), config.chunk_steps(robot) // robot.control_substeps
+            state = initial_states(robot, len(rows), [worlds[r].start for r in rows])
+            per_chunk = config.chunk_steps(robot) // robot.control_substeps
             source = (OpenLoop(_chunks(commands[rows], per_chunk, step // robot.control_substeps)) if loop is None
                       else _closed_source(robot, loop, config, physics, state, np.array(rows)))
             recorder = Recorder(robot, task, part, 1 if loop is None else CHECK_TICKS)

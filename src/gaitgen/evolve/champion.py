@@ -1,0 +1,65 @@
+"""The champion of a run: the best generation best that is not a knife edge.
+
+Generation bests are ranked (by their score in held-out worlds where the run chose there, then by
+their validation fitness) and the first that passes the checks is the champion:
+
+- its validation (the nominal 30 s) did not fall;
+- it survives `TRIALS` perturbed starts over the validation episode (`sim.trials`: joint angles
+  off by 1e-4 rad, one with the solver's warm start kept): a walk that lives on one numerical
+  trajectory only is no walk;
+- at the end of the run, it also walks `LONG_S` seconds without a fall.
+
+The checks run lazily, down the ranking until one passes, and their outcome is stored in the
+archive entry (and so in the checkpoint): an entry below the champion is never checked, so the
+checks cost a few episodes a champion change, not a generation. Each entry's trials are drawn
+from (seed, generation), so the champion is a function of the archive alone: the same for a
+resumed run, any number of workers and either backend.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable
+
+import numpy as np
+
+from gaitgen.sim.trials import TRIAL_KEY, TRIALS, passed, summary
+
+LONG_S = 120.0  # a champion's last check: this long in the nominal world without a fall
+
+Entry = dict[str, Any]
+
+
+def ranked(archive: list[Entry]) -> list[Entry]:
+    """The generation bests, best first: those scored in held-out worlds by that score, then the
+    rest by validation fitness (the earliest of equals first)."""
+    scored = sorted((a for a in archive if "holdout" in a), key=lambda a: (-a["holdout"], a["generation"]))
+    rest = sorted((a for a in archive if "holdout" not in a),
+                  key=lambda a: (-a["validation"]["fitness"], a["generation"]))
+    return scored + rest
+
+
+def checker(evaluator, seed: int, validate_s: float, final: bool) -> Callable[[Entry], bool]:
+    """The check of an entry (run and stored in it once): validation standing, trials survived and,
+    when `final`, the long episode walked."""
+    def check(entry: Entry) -> bool:
+        if entry["validation"]["fell"]:
+            return False
+        if "trials" not in entry:
+            metrics = evaluator.trials(np.asarray(entry["genes"]), validate_s, TRIALS,
+                                       [seed, entry["generation"], TRIAL_KEY])
+            entry["trials"] = summary(metrics)
+        if not passed(entry["trials"]):
+            return False
+        if final and "long" not in entry:
+            entry["long"] = evaluator.nominal(np.asarray(entry["genes"]), LONG_S).row(0)
+            entry["long"]["episode_s"] = LONG_S
+        return not final or not entry["long"]["fell"]
+
+    return check
+
+
+def champion(archive: list[Entry], check: Callable[[Entry], bool] | None = None) -> Entry:
+    """The first ranked entry that passes `check` (or, if none does, the first ranked: a run's
+    files exist from its first generation on; its result file says it failed its checks)."""
+    order = ranked(archive)
+    return next((entry for entry in order if check is None or check(entry)), order[0])

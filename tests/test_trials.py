@@ -1,0 +1,115 @@
+"""Perturbed starts: a champion that lives on one numerical trajectory is found and passed over.
+
+tests/data/knife-edge-frontal.json is a real result: `gaitgen evolve frontal --seed 21` as it was
+shipped before champions were checked from perturbed starts (MuJoCo 4.0.1); it walks 30 s from the
+exact stand keyframe and falls from most starts 1e-4 rad away.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from gaitgen.cli import main
+from gaitgen.evolve.champion import champion, checker
+from gaitgen.results import read_result
+from gaitgen.sim.evaluate import Evaluator
+from gaitgen.sim.state import Start, initial_states
+from gaitgen.sim.trials import passed, summary, trial_worlds
+from gaitgen.sim.worlds import World, simulate
+
+DATA = Path(__file__).parent / "data"
+KNIFE = DATA / "knife-edge-frontal.json"
+WALK = DATA / "frontal-walk.json"
+
+
+def test_a_start_moves_the_joint_angles_only_and_by_its_own_draw(robot) -> None:
+    plain = initial_states(robot, 1)[0]
+    a, b = (initial_states(robot, 1, [Start(1e-4, (0, k))])[0] for k in (0, 1))
+    hinges = 1 + np.array([robot.model.joint(j.name).qposadr[0] for j in robot.biped.hinges])
+    others = np.setdiff1d(np.arange(plain.size), hinges)
+    assert np.array_equal(a[others], plain[others])
+    moved = a[hinges] - plain[hinges]
+    assert 0 < np.abs(moved).max() < 1e-3 and np.abs(moved).min() > 0
+    assert not np.array_equal(a, b)
+    assert np.array_equal(a, initial_states(robot, 1, [Start(1e-4, (0, 0))])[0])  # same key, same start
+
+
+def test_a_kept_warm_start_is_a_plain_mujoco_loop(robot) -> None:
+    result = read_result(WALK)
+    config = result.episode(1.5)
+    commands = result.commands(robot, config)
+    traj = simulate(robot, [World(warm_start=True), World()], config, result.task(robot), commands=commands,
+                    keep_qpos=True)
+    model, data = robot.blind_model, mujoco.MjData(robot.blind_model)
+    mujoco.mj_setState(model, data, initial_states(robot, 1)[0], mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    for command in commands:
+        data.ctrl[:] = command
+        for _ in range(robot.control_substeps):
+            mujoco.mj_step(model, data)
+    last = len(commands) * robot.control_substeps - 1
+    assert np.array_equal(traj.qpos[0, last], data.qpos)  # bit for bit
+    assert not np.array_equal(traj.qpos[0, last], traj.qpos[1, last])  # cold chunks give other numbers
+
+
+def test_trials_find_the_knife_edge_and_pass_a_walk(robot) -> None:
+    knife, walk = read_result(KNIFE), read_result(WALK)
+    for result, expect in ((knife, False), (walk, True)):
+        evaluator = Evaluator(robot, result.gait, result.oscillator, result.episode(30), workers=2)
+        try:
+            nominal = evaluator.nominal(result.genes, 30.0)
+            trials = summary(evaluator.trials(result.genes, 30.0, 4, [21, 0]))
+        finally:
+            evaluator.close()
+        assert not nominal.fell[0]  # both walk 30 s from the exact keyframe
+        assert passed(trials) is expect, trials
+        assert trials["trials"] == 4 and trials["speed_min_mps"] <= trials["speed_median_mps"]
+
+
+def test_the_champion_is_the_best_entry_that_survives_its_trials(robot) -> None:
+    knife, walk = read_result(KNIFE), read_result(WALK)
+    evaluator = Evaluator(robot, knife.gait, knife.oscillator, knife.episode(10), workers=2)
+
+    def entry(result, generation: int) -> dict:
+        return {"generation": generation, "genes": result.genes.tolist(), "metrics": result.data["metrics"],
+                "validation": evaluator.nominal(result.genes, 30.0).row(0)}
+
+    try:
+        archive = [entry(walk, 0), entry(knife, 1)]
+        assert archive[1]["validation"]["fitness"] > archive[0]["validation"]["fitness"]  # the knife ranks first
+        assert champion(archive)["generation"] == 1  # unchecked, it would be the champion
+        check = checker(evaluator, 21, 30.0, final=False)
+        chosen = champion(archive, check)
+        assert chosen["generation"] == 0 and passed(chosen["trials"]) and not passed(archive[1]["trials"])
+    finally:
+        evaluator.close()
+
+
+def test_trials_do_not_depend_on_the_workers(robot) -> None:
+    result = read_result(WALK)
+    rows = []
+    for workers in (1, 2):
+        evaluator = Evaluator(robot, result.gait, result.oscillator, result.episode(3), workers=workers)
+        try:
+            rows.append(summary(evaluator.trials(result.genes, 3.0, 3, [5])))
+        finally:
+            evaluator.close()
+    assert rows[0] == rows[1]
+
+
+def test_trial_worlds_are_drawn_apart_and_the_last_keeps_the_warm_start() -> None:
+    worlds = trial_worlds(4, [7, 3])
+    assert [w.warm_start for w in worlds] == [False, False, False, True]
+    assert len({w.start for w in worlds}) == 4 and all(w.physical() == World() for w in worlds)
+
+
+def test_replay_trials_reports_survived_and_speed_median_and_minimum(capsys) -> None:
+    assert main(["replay", str(KNIFE), "--seconds", "30", "--trials", "4", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["trials"] == 4 and out["survived"] < 4 and not out["fell"]
+    assert out["speed_min_mps"] <= out["speed_median_mps"]
+    assert main(["replay", str(KNIFE), "--trials", "0"]) == 2
+    assert "--trials" in capsys.readouterr().err
