@@ -272,3 +272,19 @@ def test_a_run_in_worlds_takes_its_champion_from_held_out_worlds(robot, tmp_path
     assert main(["evolve", "--out", str(tmp_path / "run"), "--resume"]) == 0  # and evolve prints it
     assert (f"champion: generation {winner['generation']}, chosen in held-out worlds (fitness {scores.max():.3f} m"
             in capsys.readouterr().out)
+
+
+def test_perturbed_starts_are_a_case_group_that_finds_the_knife_edge() -> None:
+    from gaitgen.playback.robustness import START_DRAWS, START_SIGMA_RAD, run_cases, suite
+    from gaitgen.results import read_result
+
+    seconds = 30.0
+    outcomes = {}
+    for path in (WALK, Path(__file__).parent / "data" / "knife-edge-frontal.json"):
+        result = read_result(path)
+        starts = [c for c in suite(result, seconds) if c.group == "start"]
+        assert len(starts) == len(START_SIGMA_RAD) * START_DRAWS
+        assert sum(c.world.warm_start for c in starts) == len(START_SIGMA_RAD)
+        outcomes[path.name] = [r["fell"] for r in run_cases(result, starts, seconds)]
+    assert not any(outcomes[WALK.name])
+    assert sum(outcomes["knife-edge-frontal.json"]) >= 3

@@ -64,6 +64,10 @@ def _human(s: dict[str, Any]) -> None:
           f"side {slope['side']:g} deg; friction x{s['friction_range'][0]:g}-{s['friction_range'][1]:g}, "
           f"mass x{s['mass_range'][0]:g}-{s['mass_range'][1]:g}, servo gain x{s['servo_gain_range'][0]:g}-"
           f"{s['servo_gain_range'][1]:g}, delay up to {s['max_delay_ms']:g} ms")
+    starts = s["perturbed_starts"]
+    sigmas = ", ".join(f"{x:g}" for x in starts["sigma_rad"])
+    print(f"perturbed starts (joint angles + N(0, sigma), sigma {sigmas} rad): survived {starts['survived']} of "
+          f"{starts['total']}")
     print(f"wrote {s['files']['plot']}, {s['files']['csv']}, {s['files']['json']}")
 
 

@@ -12,6 +12,9 @@ target. The cases:
   along the path, maximum 0.5-2 cm; **slopes** of 1-4 degrees up, down and sideways (the floor
   rising to the left or to the right); **friction** x0.6-1.4, **mass** +-15 %, **servo gain**
   +-30 % and extra **delay** of 10 and 20 ms.
+- **perturbed starts**: the stand pose's joint angles + N(0, sigma) for sigma 1e-9, 1e-6 and
+  1e-4 rad, `START_DRAWS` draws each, the last of each keeping the solver's warm start
+  (`sim.trials`): a walk that falls here is a knife edge, whatever else it survives.
 
 The pushes and delays share the nominal model and run as one batch per push phase; the other
 cases need a model each and run as batches of models of one structure (`sim.worlds.simulate`).
@@ -31,6 +34,7 @@ from gaitgen.results import Result
 from gaitgen.robots import load
 from gaitgen.sim.closed_loop import feedback_keys
 from gaitgen.sim.feedback import GaitFeedback
+from gaitgen.sim.trials import trial_worlds
 from gaitgen.sim.worlds import BumpField, ClosedGait, Push, World, simulate
 from gaitgen.storage import atomic_write
 
@@ -48,13 +52,16 @@ FRICTION = (0.6, 0.8, 1.2, 1.4)
 MASS = (0.85, 0.925, 1.075, 1.15)
 GAIN = (0.7, 0.85, 1.15, 1.3)
 DELAY_MS = (10, 20)
+START_SIGMA_RAD = (1e-9, 1e-6, 1e-4)
+START_DRAWS = 4
+START_SEED = 1
 
 
 @dataclass(frozen=True)
 class Case:
     name: str
-    group: str  # nominal, push, bump, slope, friction, mass, servo_gain, delay
-    value: float  # N s, m, degrees, scale or ms
+    group: str  # nominal, push, bump, slope, friction, mass, servo_gain, delay, start
+    value: float  # N s, m, degrees, scale, ms or rad
     world: World
     direction: str = ""
     phase: int = -1
@@ -100,6 +107,10 @@ def suite(result: Result, seconds: float) -> list[Case]:
     period_ms = load().biped.physics.control_period * 1000
     for ms in DELAY_MS:
         cases.append(Case(f"delay/{ms:g}ms", "delay", ms, World(delay_ticks=int(round(ms / period_ms)))))
+    for k, sigma in enumerate(START_SIGMA_RAD):
+        for draw, world in enumerate(trial_worlds(START_DRAWS, [START_SEED, k], sigma)):
+            warm = "-warm" if world.warm_start else ""
+            cases.append(Case(f"start/{sigma:g}rad/{draw}{warm}", "start", sigma, world))
     return cases
 
 
@@ -159,6 +170,8 @@ def summarise(result: Result, rows: list[dict], seconds: float) -> dict:
                           "left": slopes["left"], "right": slopes["right"]},
         "friction_range": band("friction", FRICTION), "mass_range": band("mass", MASS),
         "servo_gain_range": band("servo_gain", GAIN), "max_delay_ms": _reach(group("delay"), DELAY_MS),
+        "perturbed_starts": {"survived": sum(not r["fell"] for r in group("start")), "total": len(group("start")),
+                             "sigma_rad": list(START_SIGMA_RAD)},
         "cases": rows,
     }
 
