@@ -1,5 +1,6 @@
 """Webots .motion files: reading, writing, playing as a controller, and exporting a gait."""
 
+import dataclasses
 import json
 import shutil
 from pathlib import Path
@@ -15,7 +16,8 @@ from gaitgen.sim.timeline import EpisodeConfig
 from gaitgen.sim.task import Task
 from gaitgen.playback.export import gait_motion
 from gaitgen.playback.motion import Motion, format_motion, motion_commands, parse_motion, read_motion, write_motion
-from gaitgen.results import read_result as load_result
+from gaitgen.playback.race import load_lane, race
+from gaitgen.results import locate, read_result as load_result
 
 # a walking frontal gait (CMA-ES, 0.19 m/s over 30 s): a result file needs only these fields
 WALK = Path(__file__).parent / "data" / "frontal-walk.json"  # the test walk (gaitgen evolve frontal --seed 0)
@@ -103,37 +105,57 @@ def test_unknown_joint_is_named(robot):
         motion_commands(robot, motion, EpisodeConfig(episode_s=1.0), "w.motion")
 
 
-def test_export_gives_the_gaits_commands(robot, walk_result, tmp_path):
+def test_export_gives_the_gaits_commands_from_the_stand_pose(robot, walk_result, tmp_path):
     result = load_result(walk_result)
-    export = gait_motion(robot, result, periods=3, step_s=0.02)  # a fast walk: 0.36 s a period
-    write_motion(tmp_path / "walk.motion", export.motion)
+    motion = gait_motion(robot, result, seconds=3.0, step_s=0.02)
+    write_motion(tmp_path / "walk.motion", motion)
     motion = read_motion(tmp_path / "walk.motion")
-    assert len(motion.joints) == 22 and motion.duration == pytest.approx(3 * export.period_s, abs=1e-3)
+    assert len(motion.joints) == 22 and motion.duration == pytest.approx(result.settle_s + 3.0)
     assert 0.015 < np.diff(motion.times).mean() < 0.025
-    # the keyframes are the gait's servo commands at their times (to the file's 1e-5 rad)
-    config = EpisodeConfig(episode_s=export.start_s + motion.duration + 1.0, settle_s=0.5)
-    commands = result.commands(robot, config)
-    dt = robot.biped.physics.control_period
-    ticks = np.arange(len(commands)) * dt
     columns = robot.joint_ids([j if j != "RHipYawPitch" else "LHipYawPitch" for j in motion.joints])
-    expected = np.stack([np.interp(export.start_s + motion.times, ticks, commands[:, c]) for c in columns], axis=1)
+    np.testing.assert_allclose(motion.poses[0], robot.stand_ctrl[columns], atol=1e-5)  # it ramps in itself
+    # the keyframes are the gait's servo commands at their times (to the file's 1e-5 rad)
+    commands = result.commands(robot, result.episode(3.0))
+    ticks = np.arange(len(commands)) * robot.biped.physics.control_period
+    expected = np.stack([np.interp(motion.times, ticks, commands[:, c]) for c in columns], axis=1)
     np.testing.assert_allclose(motion.poses, expected, atol=1e-5)
-    # and between keyframes the played motion stays close to the gait (linear interpolation)
-    played = motion.sample(ticks[: int(motion.duration / dt)])
-    cut = np.stack([np.interp(export.start_s + ticks[: len(played)], ticks, commands[:, c]) for c in columns], axis=1)
-    assert np.abs(played - cut).max() < 0.03
-    # whole periods: it loops without a jump
-    assert np.abs(motion.poses[-1] - motion.poses[0]).max() < 0.01
 
 
-def test_exported_motion_walks_like_the_gait(robot, walk_result, tmp_path):
+def test_an_exact_export_plays_as_the_gaits_own_commands(robot, walk_result):
     result = load_result(walk_result)
-    motion = gait_motion(robot, result, periods=4, step_s=0.04).motion
-    config = EpisodeConfig(episode_s=5.0)
-    with Engine(robot, 1) as engine:
-        traj = engine.simulate(motion_commands(robot, motion, config, "walk")[None], config, Task.of(robot))
-    metrics = Task.of(robot).score(traj)
-    assert not metrics.fell[0] and metrics.speed_mps[0] > 0.12
+    motion = parse_motion(format_motion(gait_motion(robot, result, 3.0, 0.01), exact=True), "walk")
+    played = motion_commands(robot, motion, EpisodeConfig(episode_s=3.0), "walk")  # no second settle blend
+    np.testing.assert_allclose(played, result.commands(robot, result.episode(3.0)), atol=1e-12, rtol=0)
+
+
+def test_export_keeps_the_sprint_schedule(robot):
+    result = load_result(locate("frontal-sprint"))
+    motion = gait_motion(robot, result, seconds=6.0, step_s=0.01)
+    ids = robot.joint_ids([j if j != "RHipYawPitch" else "LHipYawPitch" for j in motion.joints])
+    sprint = result.commands(robot, result.episode(6.0))
+    steady = result.commands(robot, dataclasses.replace(result.episode(6.0), tau_factors=(1.0,)))
+    np.testing.assert_allclose(motion.poses[:-1], sprint[:, ids], atol=1e-12)
+    assert np.abs(motion.poses[:-1] - steady[:, ids]).max() > 0.1
+
+
+def test_exported_shipped_frontal_starts_at_stand_and_walks_in_its_check(robot, tmp_path, capsys):
+    out = tmp_path / "walk.motion"
+    assert main(["export", "frontal", "--motion", str(out), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["checked"]["fell"] is False and summary["seconds"] == 30.0
+    motion = read_motion(out)
+    stand = robot.stand_ctrl[robot.joint_ids([j if j != "RHipYawPitch" else "LHipYawPitch" for j in motion.joints])]
+    np.testing.assert_allclose(motion.poses[0], stand, atol=1e-9)
+    lane = load_lane(robot, out, summary["seconds"])  # the file played as `gaitgen race` plays it
+    assert not race(robot, [lane], summary["seconds"]).metrics[0].fell[0]
+
+
+def test_export_that_falls_is_refused_and_not_written(tmp_path, capsys):
+    out = tmp_path / "walk.motion"  # 40 ms keyframes, linear in between: the shipped frontal falls
+    assert main(["export", "frontal", "--motion", str(out), "--step-ms", "40", "--seconds", "10"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "fell at" in err and "not written" in err
+    assert not list(tmp_path.iterdir())
 
 
 def test_shipped_keyframe_walk_walks_forward_for_30_s(robot):
@@ -149,9 +171,9 @@ def test_shipped_keyframe_walk_walks_forward_for_30_s(robot):
 
 def test_export_command(walk_result, tmp_path, capsys):
     out = tmp_path / "gait.motion"
-    assert main(["export", str(walk_result), "--motion", str(out), "--periods", "2", "--json"]) == 0
+    assert main(["export", str(walk_result), "--motion", str(out), "--seconds", "2", "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
-    assert summary["joints"] == 22 and summary["periods"] == 2 and out.is_file()
+    assert summary["joints"] == 22 and summary["seconds"] == 2 and out.is_file()
     assert read_motion(out).duration == pytest.approx(summary["duration_s"])
 
 
@@ -159,7 +181,7 @@ def test_export_command(walk_result, tmp_path, capsys):
     (["export", "missing.json", "--motion", "{tmp}/a.motion"], "not found"),
     (["export", "{result}", "--motion", "{tmp}/a.txt"], "must end in .motion"),
     (["export", "{result}", "--motion", "{tmp}/no/such/dir/a.motion"], "does not exist"),
-    (["export", "{result}", "--motion", "{tmp}/a.motion", "--periods", "0"], "--periods"),
+    (["export", "{result}", "--motion", "{tmp}/a.motion", "--seconds", "0"], "--seconds"),
 ])
 def test_export_bad_input_exits_2_with_one_line(args, words, walk_result, tmp_path, capsys):
     argv = [a.format(tmp=tmp_path, result=walk_result) for a in args]

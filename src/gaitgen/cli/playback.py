@@ -143,17 +143,16 @@ def _add_race(sub: argparse._SubParsersAction) -> None:
 
 def cmd_export(args: argparse.Namespace) -> None:
     from gaitgen.playback.export import checked_export
-    from gaitgen.playback.motion import write_motion
     from gaitgen.results import read_result
     from gaitgen.robots import load
-    from gaitgen.storage import writable
+    from gaitgen.storage import atomic_write, writable
 
     path = writable(Path(args.motion))
     if path.suffix != ".motion":
         raise UsageError(f"--motion must end in .motion (Webots reads that), got {args.motion}")
     result = read_result(Path(args.result))
     export = checked_export(load(), result, args.seconds, args.step_ms / 1000)  # refused if it falls
-    write_motion(path, export.motion)
+    atomic_write(path, export.text.encode())  # the text the check played
     check = export.check.row(0)
     summary: dict[str, Any] = {
         "motion": str(path), "gait": result.gait.name, "joints": len(export.motion.joints),

@@ -1,57 +1,76 @@
-"""A result's gait as a Webots `.motion` keyframe file: whole periods of its steady commands."""
+"""A result's gait as a Webots `.motion` keyframe file, checked by a simulated play before it is written.
+
+The motion is the gait's own servo commands from tick 0, as every other path sends them: the
+stand pose, the settle blend into the CPG, then `seconds` of walking (on the gait's [sprint] tau
+schedule, if it has one). A cut of the steady cycle alone would start mid-stride, and the robot,
+standing, falls from that jump; so the file starts at the stand pose and is meant to be played
+once (looped, it restarts from the stand pose). Keyframes default to one a control tick and the
+angles keep every digit, so the check plays exactly the gait's commands: the shipped frontal walk
+is that sensitive (its 30 s without a fall were selected on these numbers): with 20 or 40 ms
+keyframes, linear in between, or its angles rounded to 5 decimals, it fell within 7 s.
+"""
 
 from __future__ import annotations
-
-import dataclasses
 
 from dataclasses import dataclass
 
 import numpy as np
 
-from gaitgen.cpg import mean_period, upward_crossings
 from gaitgen.errors import UsageError
-from gaitgen.playback.motion import Motion, interpolate
+from gaitgen.playback.motion import Motion, format_motion, interpolate, parse_motion
+from gaitgen.playback.race import motion_lane, race
 from gaitgen.results import Result
 from gaitgen.robots import RobotModel
-
-EXPORT_WARMUP_S = 3.0  # after the settle: the limit cycle has converged onto its cycle by then
+from gaitgen.sim.task import Metrics
 
 
 @dataclass(frozen=True)
 class Export:
-    """A gait's steady cycle as keyframes, and where in the gait's commands it was cut."""
+    """A gait's keyframes, the file's text that was checked, the tau schedule, the check's figures."""
 
     motion: Motion
-    start_s: float  # the time (from the episode's tick 0) of the motion's first pose
-    period_s: float
+    text: str
+    seconds: float  # walking after the settle
+    tau_factors: tuple[float, ...]  # the [sprint] schedule, () for a constant tau
+    check: Metrics  # the simulated play of the file's text
 
 
-def gait_motion(robot: RobotModel, result: Result, periods: int, step_s: float) -> Export:
-    """Whole periods of the gait's steady servo commands as a looping motion, keyframes ~step_s apart.
+def gait_motion(robot: RobotModel, result: Result, seconds: float, step_s: float) -> Motion:
+    """The gait's servo commands over its settle + `seconds` as keyframes ~step_s apart (every joint).
 
-    The cut starts at an upward crossing of the most swinging joint after the CPG has settled
-    on its cycle, and lasts a whole number of measured periods, so the motion loops without a
-    jump. Every joint is written (stand pose for those the gait holds, and the slaved joints
-    equal to their leader) so that the Webots Nao takes the whole posture.
+    Every hinge is written (stand pose for those the gait holds, the slaved joints equal to their
+    leader) so that the Webots Nao takes the whole posture; the first pose is the stand pose, the
+    last holds the last tick's command (a play of settle + `seconds` never wraps to the first).
     """
-    settle = result.settle_s
-    guess = 2 * np.pi * result.tau
-    episode = dataclasses.replace(result.episode(EXPORT_WARMUP_S + 3 * guess * (periods + 2)), tau_factors=(1.0,))
-    commands = result.commands(robot, episode)  # one frequency, the gene's, even for a [sprint] gait
+    config = result.episode(seconds)
+    commands = result.commands(robot, config)  # the settle blend and the [sprint] schedule included
     dt = robot.biped.physics.control_period
-    first = round((settle + EXPORT_WARMUP_S) / dt)
-    steady = commands[first:, robot.joint_ids(result.gait.joints)]
-    lead = int(np.argmax(np.ptp(steady, axis=0)))
-    try:
-        period = mean_period(steady[:, lead], dt)
-    except ValueError:
-        raise UsageError(f"result file {result.path}: the gait does not oscillate, so it has no cycle to export") from None
-    start = first * dt + float(upward_crossings(steady[:, lead], dt)[0])
-    count = max(2, round(periods * period / step_s))
-    rel = np.round(np.arange(count + 1) * periods * period / count, 3)
-    angles = interpolate(np.arange(len(commands)) * dt, commands, start + rel)
+    end = len(commands) * dt
+    count = max(1, round(end / max(step_s, dt)))
+    times = np.round(np.linspace(0.0, end, count + 1), 3)
+    angles = interpolate(np.arange(len(commands)) * dt, commands, times)
     names = [j.name for j in robot.biped.hinges]
     column = {name: i for i, name in enumerate(robot.joint_names)}
     index = [column[robot.biped.slaved.get(name, name)] for name in names]
-    motion = Motion(tuple(names), rel, angles[:, index], tuple(f"Pose{k + 1}" for k in range(count + 1)))
-    return Export(motion, start, period)
+    return Motion(tuple(names), times, angles[:, index], tuple(f"Pose{k + 1}" for k in range(count + 1)))
+
+
+def play_check(robot: RobotModel, text: str, seconds: float) -> Metrics:
+    """A motion file's text played as `gaitgen race` plays a .motion file, over settle + `seconds`.
+
+    The text, not the arrays: what the file says is what a player gets.
+    """
+    played = parse_motion(text, "export")
+    return race(robot, [motion_lane(robot, played, seconds, "export")], seconds).metrics[0]
+
+
+def checked_export(robot: RobotModel, result: Result, seconds: float, step_s: float) -> Export:
+    """`gait_motion`, refused (one line) if its simulated play falls: a file that falls is not a walk."""
+    motion = gait_motion(robot, result, seconds, step_s)
+    text = format_motion(motion, exact=True)
+    check = play_check(robot, text, seconds)
+    if check.fell[0]:
+        raise UsageError(f"result file {result.path}: its motion ({step_s * 1000:g} ms keyframes) fell at "
+                         f"{check.fall_time_s[0]:.2f} s of a {seconds:g} s simulated play; not written "
+                         "(try --step-ms 10 or fewer --seconds)")
+    return Export(motion, text, seconds, result.episode(seconds).tau_factors, check)

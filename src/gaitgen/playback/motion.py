@@ -7,9 +7,9 @@ where the previous pose put it.
 As a controller a motion is played the way Webots plays a looping motion: the pose times are
 when the joints reach each pose, the joints move linearly in between (sampled at the 10 ms
 control ticks), and after the last pose it starts again (before a first pose later than 0 the
-joints move from the last pose towards it). Joints not in the file hold the stand pose, and the
-motion is blended in from the stand pose over the settle period like a CPG, so a race treats
-both kinds of lane alike.
+joints move from the last pose towards it). Joints not in the file hold the stand pose, and a
+motion that does not start at the stand pose is blended in from it over the settle period like
+a CPG, so a race treats both kinds of lane alike.
 """
 
 from __future__ import annotations
@@ -136,15 +136,16 @@ def read_motion(path: Path) -> Motion:
     return parse_motion(text, str(path))
 
 
-def format_motion(motion: Motion) -> str:
-    """The file's text: ms time stamps, 5 decimals (10 microradians), `*` for NaN."""
+def format_motion(motion: Motion, exact: bool = False) -> str:
+    """The file's text: ms time stamps, 5 decimals (10 microradians) or, `exact`, each angle's
+    shortest round-trip digits (an export: its play is then the gait's own commands), `*` for NaN."""
     millis = np.round(motion.times * 1000).astype(int)
     if (np.diff(millis) <= 0).any() or millis[0] < 0:
         raise ValueError("pose times must increase by at least 1 ms")
     rows = [",".join((HEADER, *motion.joints))]
     for ms, name, pose in zip(millis, motion.names, motion.poses):
         stamp = f"{ms // 60000:02d}:{ms // 1000 % 60:02d}:{ms % 1000:03d}"
-        cells = (UNCHANGED if np.isnan(v) else f"{v:.5f}" for v in pose)
+        cells = (UNCHANGED if np.isnan(v) else repr(float(v)) if exact else f"{v:.5f}" for v in pose)
         rows.append(",".join((stamp, name, *cells)))
     return "\n".join(rows) + "\n"
 
@@ -160,6 +161,7 @@ def motion_commands(robot: RobotModel, motion: Motion, config: EpisodeConfig, la
 
     Joints the robot slaves to another (Nao's RHipYawPitch) are left to their equality
     constraint, as Webots' Nao couples them too; joints the file never sets hold the stand pose.
+    A motion that starts at the stand pose (an export: it ramps in itself) is played as it is.
     """
     unknown = [j for j in motion.joints if j not in robot.joint_names and j not in robot.biped.slaved]
     if unknown:
@@ -171,5 +173,11 @@ def motion_commands(robot: RobotModel, motion: Motion, config: EpisodeConfig, la
     dt = robot.biped.physics.control_period
     driven_motion = Motion(tuple(motion.joints[k] for k in driven), motion.times, motion.poses[:, driven], motion.names)
     targets = driven_motion.sample(np.arange(ticks) * dt)
-    shaper = CommandShaper(robot, joint_ids, 1, config.settle_s)
+    shaper = CommandShaper(robot, joint_ids, 1, 0.0 if _from_stand(robot, joint_ids, targets) else config.settle_s)
     return np.stack([shaper(tick, targets[None, tick])[0] for tick in range(ticks)])
+
+
+def _from_stand(robot: RobotModel, joint_ids: np.ndarray, targets: np.ndarray) -> bool:
+    """Whether the motion's first target is the stand pose (to the file's 5 decimals): then it needs
+    no blend, and a second one would slow its own ramp (the exported frontal walk then fell)."""
+    return bool(len(targets)) and bool(np.allclose(targets[0], robot.stand_ctrl[joint_ids], atol=1e-4, rtol=0))

@@ -22,7 +22,7 @@ import mujoco
 import numpy as np
 
 from gaitgen.errors import UsageError
-from gaitgen.playback.motion import motion_commands, read_motion
+from gaitgen.playback.motion import Motion, motion_commands, read_motion
 from gaitgen.playback.render import draw_text, frame_stride, project
 from gaitgen.plotting import pyplot, save_png
 from gaitgen.results import locate, read_result, shipped_results
@@ -91,8 +91,13 @@ def load_lane(robot: RobotModel, path: Path, seconds: float) -> Lane:
 
 
 def _motion_lane(robot: RobotModel, path: Path, seconds: float, name: str) -> Lane:
+    return motion_lane(robot, read_motion(path), seconds, name, str(path))
+
+
+def motion_lane(robot: RobotModel, motion: Motion, seconds: float, name: str, label: str | None = None) -> Lane:
+    """A keyframe motion's lane, scored forward; also `gaitgen export`'s check of what it writes."""
     config = EpisodeConfig(episode_s=seconds)
-    return Lane(name, motion_commands(robot, read_motion(path), config, str(path)), config.settle_s, Task.of(robot))
+    return Lane(name, motion_commands(robot, motion, config, label or name), config.settle_s, Task.of(robot))
 
 
 def unique_names(lanes: list[Lane]) -> list[Lane]:
