@@ -86,3 +86,27 @@ def test_resume_refuses_options_that_change_the_run_and_writes_nothing(tmp_path:
     assert {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()} == before
     assert main(["evolve", "--out", str(tmp_path / "none"), "--resume"]) == 2
     assert "no checkpoint to resume from" in capsys.readouterr().err and not (tmp_path / "none").exists()
+
+
+def test_a_run_resumes_its_own_gait_from_any_directory(tmp_path: Path, capsys, monkeypatch) -> None:
+    from gaitgen.gaits.file import shipped_text
+
+    mine = shipped_text("frontal").replace('name = "frontal"', 'name = "mine"')
+    (tmp_path / "a").mkdir()
+    (tmp_path / "a" / "mine.toml").write_text(mine)
+    out = tmp_path / "run"
+    monkeypatch.chdir(tmp_path / "a")
+    assert main(["evolve", "mine.toml", "--generations", "2", *TINY, "--out", str(out), "--json"]) == 0
+    capsys.readouterr()
+    assert (out / "gait.toml").read_text() == mine
+    # elsewhere, a file of that name holds another gait: the run goes on with its own
+    (tmp_path / "b").mkdir()
+    (tmp_path / "b" / "mine.toml").write_text(mine.replace("alpha = 2.0", "alpha = 3.0"))
+    monkeypatch.chdir(tmp_path / "b")
+    assert main(["evolve", "--out", str(out), "--resume", "--generations", "3", "--json"]) == 0
+    capsys.readouterr()
+    best = json.loads((out / "best.json").read_text())
+    assert best["gait"]["toml"] == mine and best["gait"]["name"] == "mine"
+    monkeypatch.chdir(tmp_path)  # and where no such file exists at all
+    assert main(["evolve", "--out", str(out), "--resume", "--generations", "4", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["generations"] == 4

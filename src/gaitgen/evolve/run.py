@@ -3,6 +3,7 @@ an atomic checkpoint every generation, exact resume, and the run directory's fil
 
     run/                       (--out)
       run.toml                 the resolved configuration
+      gait.toml                the gait file's text, what a resume evolves
       history.csv              one row a generation
       checkpoint               optimiser + random state + history (atomic, every generation)
       best.json                the best validated gait so far, self-contained and replayable (a run in
@@ -32,12 +33,14 @@ from gaitgen.evolve.files import fitness_figure, read_checkpoint, run_lock, writ
 from gaitgen.evolve.champion import champion as pick_champion, checker
 from gaitgen.evolve.holdout import HOLDOUT_WORLDS, holdout_worlds, score_holdout
 from gaitgen.evolve.optimizers import make_optimizer
-from gaitgen.gaits import Gait, Genome, load_gait
+from gaitgen.gaits import Gait, Genome, load_gait, parse_gait
 from gaitgen.plotting import save_png
 from gaitgen.results import result_data, write_result
 from gaitgen.robots import load
 from gaitgen.sim.timeline import EpisodeConfig
+from gaitgen.storage import atomic_write
 
+GAIT_FILE = "gait.toml"  # the run's own copy of its gait file: a resume reads it, not the path given
 PLOT_EVERY_S = 10.0  # a plot costs about 0.15 s: redrawn every generation it would cost a tenth of a run
 
 
@@ -70,7 +73,7 @@ def evolve(config: RunConfig, out: Path, resume: bool = False,
     """Run (or continue) the evolution; returns the summary printed by `gaitgen evolve --json`."""
     config.check()
     robot = load()
-    gait = load_gait(config.gait, robot)
+    gait = run_gait(config, out, resume, robot)
     genome = Genome.of(gait, config.oscillator)
     run = resolved(config, gait, genome)
     episode = EpisodeConfig(episode_s=config.episode_s, settle_s=config.settle_s)
@@ -81,6 +84,15 @@ def evolve(config: RunConfig, out: Path, resume: bool = False,
             return _generations(run, gait, genome, episode, evaluator, state, out, report)
     finally:
         evaluator.close()
+
+
+def run_gait(config: RunConfig, out: Path, resume: bool, robot) -> Gait:
+    """The gait a run evolves: resumed, the copy in its directory (the path it was started with may be
+    relative to another directory, or name another file by now); else the gait named."""
+    saved = out / GAIT_FILE
+    if resume and saved.is_file():
+        return parse_gait(saved.read_text(encoding="utf-8"), f"{config.gait} (the copy in {saved})", robot)
+    return load_gait(config.gait, robot)
 
 
 def _generations(config: RunConfig, gait: Gait, genome: Genome, episode: EpisodeConfig, evaluator,
@@ -222,6 +234,8 @@ def _write_run_toml(config: RunConfig, gait: Gait, out: Path) -> None:
     table = {k: v for k, v in dataclasses.asdict(config).items()}
     table["gaitgen_version"] = __version__
     table["gait_name"] = gait.name
+    if not (out / GAIT_FILE).is_file():
+        atomic_write(out / GAIT_FILE, gait.source.encode("utf-8"))
     write_toml(out / "run.toml", table)
 
 
