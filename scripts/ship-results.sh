@@ -1,21 +1,51 @@
 #!/usr/bin/env bash
 # Regenerate the evolved results shipped in src/gaitgen/gaits/results/ (what `gaitgen replay NAME`,
 # `race NAME`, `transfer NAME`, `robustness NAME` and `deploy NAME` run without evolving first):
-# one `gaitgen evolve GAIT --seed 21` with the defaults per shipped gait. Same seed, same best.json,
-# so the files are reproduced exactly; a killed run continues where it stopped.
+# one `gaitgen evolve GAIT --seed 21` with the defaults per shipped gait. Same seed and the versions of
+# constraints.txt, same best.json, so the files are reproduced exactly; a killed run continues where it
+# stopped. A result ships only if it also walks 300 s and survives 20 perturbed starts
+# (`gaitgen replay --seconds 300`, `gaitgen replay --trials 20`); the checks are written beside the run.
 #   scripts/ship-results.sh                 every shipped gait
 #   scripts/ship-results.sh frontal ...     only these
+#   scripts/ship-results.sh --test-walk     the tests' walk, tests/data/frontal-walk.json
+#                                           (`gaitgen evolve frontal` with every default, seed 0)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seed=${SEED:-21}
 gaits=("$@")
 [ ${#gaits[@]} -gt 0 ] || gaits=(frontal lateral-left lateral-right turn-left turn-right frontal-feedback frontal-robust frontal-sprint)
+
+evolve() {  # evolve GAIT SEED OUT: a fresh run, or the rest of a killed one
+  if [ -f "$3/checkpoint" ]; then
+    .venv/bin/gaitgen evolve --out "$3" --resume
+  else
+    .venv/bin/gaitgen evolve "$1" --seed "$2" --out "$3"
+  fi
+}
+
+check() {  # check OUT: 300 s without a fall and 20 of 20 perturbed starts, or stop
+  .venv/bin/gaitgen replay "$1/best.json" --seconds 300 --json > "$1/replay-300s.json"
+  .venv/bin/gaitgen replay "$1/best.json" --trials 20 --json > "$1/trials-20.json"
+  .venv/bin/python - "$1" <<'PY'
+import json, sys
+out = sys.argv[1]
+long, trials = (json.load(open(f"{out}/{name}")) for name in ("replay-300s.json", "trials-20.json"))
+if long["fell"] or trials["survived"] != trials["trials"]:
+    sys.exit(f"ship-results: {out}/best.json is not shipped: fell in 300 s: {long['fell']}, "
+             f"perturbed starts survived {trials['survived']} of {trials['trials']}")
+PY
+}
+
+if [ "${gaits[0]}" = "--test-walk" ]; then
+  out=runs/ship/test-walk-s0
+  evolve frontal 0 "$out"
+  check "$out"
+  cp "$out/best.json" tests/data/frontal-walk.json
+  exit 0
+fi
 for gait in "${gaits[@]}"; do
   out=runs/ship/$gait-s$seed
-  if [ -f "$out/checkpoint" ]; then
-    .venv/bin/gaitgen evolve --out "$out" --resume
-  else
-    .venv/bin/gaitgen evolve "$gait" --seed "$seed" --out "$out"
-  fi
+  evolve "$gait" "$seed" "$out"
+  check "$out"
   cp "$out/best.json" "src/gaitgen/gaits/results/$gait.json"
 done
