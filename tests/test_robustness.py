@@ -160,7 +160,7 @@ def test_robustness_json_has_the_suite_s_figures(tmp_path, capsys) -> None:
     robust = json.loads(capsys.readouterr().out)
     assert not {c["name"]: c for c in robust["cases"]}["push/front/3Ns/phase0"]["fell"]
     assert robust["max_push_Ns"]["front"] > s["max_push_Ns"]["front"] and robust["survived"] > s["survived"]
-    assert {p.name for p in out.iterdir()} == {"push.png", "cases.csv", "robustness.json"}
+    assert {p.name for p in out.iterdir()} == {"push.png", "cases.csv", "robustness.json", "lock"}
     assert (out / "cases.csv").read_text().count("\n") == s["total"] + 1
     # gaitgen report: the suite as a section, alone or beside the run it belongs to
     run = tmp_path / "run"
@@ -183,6 +183,32 @@ def test_robustness_bad_input_is_one_line_and_exit_2(argv, words, capsys) -> Non
     assert main(argv) == 2
     captured = capsys.readouterr()
     assert captured.out == "" and words in captured.err and captured.err.count("\n") == 1
+
+
+def test_a_second_robustness_run_into_a_locked_out_is_refused(tmp_path, capsys) -> None:
+    from gaitgen.evolve.files import run_lock
+
+    out = tmp_path / "suite"
+    with run_lock(out):  # another process's run (flock: a second open file is refused in one process too)
+        assert main(["robustness", str(WALK), "--seconds", str(SECONDS), "--out", str(out)]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and "in use by another gaitgen process" in captured.err and captured.err.count("\n") == 1
+    assert {p.name for p in out.iterdir()} == {"lock"}  # nothing of the refused run
+
+
+def test_ctrl_c_removes_the_out_a_robustness_run_created(tmp_path, monkeypatch, capsys) -> None:
+    import gaitgen.playback.robustness as suite
+
+    def interrupted(*_args, **_kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(suite, "robustness", interrupted)
+    out = tmp_path / "new" / "suite"
+    assert main(["robustness", str(WALK), "--out", str(out)]) == 130
+    assert not out.exists()
+    (tmp_path / "mine").mkdir()  # an --out that was there before the run stays
+    assert main(["robustness", str(WALK), "--out", str(tmp_path / "mine")]) == 130
+    assert (tmp_path / "mine").is_dir()
 
 
 def test_a_generation_s_worlds_are_shared_and_drawn_from_the_seed(robot):

@@ -13,6 +13,7 @@ from gaitgen.options import positive
 
 
 def cmd_robustness(args: argparse.Namespace) -> None:
+    from gaitgen.evolve.files import run_lock
     from gaitgen.playback.robustness import polar_plot, robustness, write_csv
     from gaitgen.results import read_result
     from gaitgen.storage import atomic_write, writable
@@ -21,17 +22,16 @@ def cmd_robustness(args: argparse.Namespace) -> None:
     out = Path(args.out) if args.out else Path("runs") / "robustness" / result.name
     if out.exists() and not out.is_dir():
         raise UsageError(f"--out {out} exists and is not a directory")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as error:
-        raise UsageError(f"--out {out}: cannot create the directory ({error.strerror})") from None
-    writable(out / "cases.csv")
-    summary: dict[str, Any] = robustness(result, args.seconds, args.workers)
-    files = {"plot": out / "push.png", "csv": out / "cases.csv", "json": out / "robustness.json"}
-    polar_plot(summary, files["plot"])
-    write_csv(files["csv"], summary["cases"])
-    summary["files"] = {k: str(v) for k, v in files.items()}
-    atomic_write(files["json"], (json.dumps(summary, indent=1) + "\n").encode())
+    # evolve's lock: a second run into this --out is refused at once, and a Ctrl-C (or any failure)
+    # before a file is written removes an --out that this run created
+    with run_lock(out):
+        writable(out / "cases.csv")
+        summary: dict[str, Any] = robustness(result, args.seconds, args.workers)
+        files = {"plot": out / "push.png", "csv": out / "cases.csv", "json": out / "robustness.json"}
+        polar_plot(summary, files["plot"])
+        write_csv(files["csv"], summary["cases"])
+        summary["files"] = {k: str(v) for k, v in files.items()}
+        atomic_write(files["json"], (json.dumps(summary, indent=1) + "\n").encode())
     emit(summary, args.json, _human)
 
 
