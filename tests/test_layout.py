@@ -10,7 +10,7 @@ import pytest
 SRC = Path(__file__).resolve().parents[1] / "src" / "gaitgen"
 # bottom to top; a package may import its own layer and any layer before it
 LAYERS = [
-    {"errors", "storage", "plotting", "options", "cpg"},
+    {"errors", "storage", "plotting", "options", "progress", "cpg"},
     {"robots"},
     {"gaits"},
     {"sim"},

@@ -3,15 +3,20 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 
 import mujoco
 import numpy as np
 from mujoco import rollout
 
+from gaitgen.progress import Steps
 from gaitgen.robots import RobotModel
 
+PHYSICS_REPEATS = 3
 
-def rollout_steps_per_s(robot: RobotModel, threads: int, batch: int, steps: int, repeats: int = 3) -> float:
+
+def rollout_steps_per_s(robot: RobotModel, threads: int, batch: int, steps: int, repeats: int = PHYSICS_REPEATS,
+                        done: Callable[[], None] = lambda: None) -> float:
     """Plain `mujoco.rollout` of the standing robot with constant controls: steps per second.
 
     On the model the engine runs (sensors off: evaluation reads the state, not the sensors).
@@ -28,13 +33,15 @@ def rollout_steps_per_s(robot: RobotModel, threads: int, batch: int, steps: int,
             start = time.perf_counter()
             pool.rollout(model, datas, state0, control, nstep=steps)
             best = max(best, batch * steps / (time.perf_counter() - start))
+            done()
     return best
 
 
 def physics(robot: RobotModel, batch: int = 32, seconds: float = 5.0) -> dict:
     steps = int(round(seconds / robot.model.opt.timestep))
-    one = rollout_steps_per_s(robot, 1, batch, steps)
-    two = rollout_steps_per_s(robot, 2, batch, steps)
+    with Steps("bench --physics", 2 * PHYSICS_REPEATS, "runs") as bar:  # minutes on 2 cores: say how far
+        one = rollout_steps_per_s(robot, 1, batch, steps, done=bar.advance)
+        two = rollout_steps_per_s(robot, 2, batch, steps, done=bar.advance)
     return {
         "timestep_s": robot.model.opt.timestep,
         "integrator": mujoco.mjtIntegrator(robot.model.opt.integrator).name,
@@ -79,32 +86,39 @@ def engine(robot: RobotModel, batch: int = 32, seconds: float = 10.0, rounds: in
     engines = {w: Engine(robot, w) for w in (1, 2)}
     pools = {w: rollout.Rollout(nthread=w) for w in (1, 2)}
     datas = {w: [mujoco.MjData(robot.blind_model) for _ in range(w)] for w in (1, 2)}
-    try:
-        for _ in range(rounds):  # all four in every round, so drifts in machine speed cancel
+    closed_rounds = max(3, rounds // 2)
+    # minutes on 2 cores, silent otherwise: each round's four runs, the closed loop's rounds, the memory figure
+    with Steps("bench", 4 * rounds + closed_rounds + 1, "runs") as bar:
+        try:
+            for _ in range(rounds):  # all four in every round, so drifts in machine speed cancel
+                for w in (1, 2):
+                    rates[f"rollout_{w}"].append(_rate(
+                        lambda: pools[w].rollout(robot.blind_model, datas[w], state0, control, nstep=steps), work))
+                    rates[f"engine_{w}"].append(
+                        _rate(lambda: task.score(engines[w].simulate(commands, config, task)), work))
+                    bar.advance(2)
+        finally:
             for w in (1, 2):
-                rates[f"rollout_{w}"].append(
-                    _rate(lambda: pools[w].rollout(robot.blind_model, datas[w], state0, control, nstep=steps), work))
-                rates[f"engine_{w}"].append(_rate(lambda: task.score(engines[w].simulate(commands, config, task)), work))
-    finally:
+                engines[w].close()
+                pools[w].close()
+        series = {k: np.array(v) for k, v in rates.items()}
         for w in (1, 2):
-            engines[w].close()
-            pools[w].close()
-    series = {k: np.array(v) for k, v in rates.items()}
-    for w in (1, 2):
-        out[f"engine_steps_per_s_{w}"] = float(np.median(series[f"engine_{w}"]))
-        out[f"rollout_steps_per_s_{w}"] = float(np.median(series[f"rollout_{w}"]))
-        out[f"ratio_{w}"] = float(np.median(series[f"engine_{w}"] / series[f"rollout_{w}"]))
-    out["scaling_2_over_1"] = float(np.median(series["engine_2"] / series["engine_1"]))
-    out["rollout_scaling_2_over_1"] = float(np.median(series["rollout_2"] / series["rollout_1"]))
-    out["engine_steps_per_s"] = out["engine_steps_per_s_2"]
-    out["rollout_steps_per_s"] = out["rollout_steps_per_s_2"]
-    out["ratio"] = out["ratio_2"]
-    out.update(closed_loop(robot, batch=batch, seconds=seconds, rounds=max(3, rounds // 2)))
-    out["peak_rss_mb_population_100"] = peak_memory_mb(robot, population=100, seconds=seconds)
+            out[f"engine_steps_per_s_{w}"] = float(np.median(series[f"engine_{w}"]))
+            out[f"rollout_steps_per_s_{w}"] = float(np.median(series[f"rollout_{w}"]))
+            out[f"ratio_{w}"] = float(np.median(series[f"engine_{w}"] / series[f"rollout_{w}"]))
+        out["scaling_2_over_1"] = float(np.median(series["engine_2"] / series["engine_1"]))
+        out["rollout_scaling_2_over_1"] = float(np.median(series["rollout_2"] / series["rollout_1"]))
+        out["engine_steps_per_s"] = out["engine_steps_per_s_2"]
+        out["rollout_steps_per_s"] = out["rollout_steps_per_s_2"]
+        out["ratio"] = out["ratio_2"]
+        out.update(closed_loop(robot, batch=batch, seconds=seconds, rounds=closed_rounds, done=bar.advance))
+        out["peak_rss_mb_population_100"] = peak_memory_mb(robot, population=100, seconds=seconds)
+        bar.advance()
     return out
 
 
-def closed_loop(robot: RobotModel, batch: int = 32, seconds: float = 10.0, rounds: int = 3) -> dict:
+def closed_loop(robot: RobotModel, batch: int = 32, seconds: float = 10.0, rounds: int = 3,
+                done: Callable[[], None] = lambda: None) -> dict:
     """The closed loop (one tick a rollout call, the CPG stepped between) against the open-loop engine.
 
     Same population (the frontal gait at mid-range genes, which stands), episode and 2 threads; the
@@ -132,6 +146,7 @@ def closed_loop(robot: RobotModel, batch: int = 32, seconds: float = 10.0, round
             open_rates.append(steps_per_s(lambda: engine.simulate(
                 command_chunks(robot, ids, genome.cpg(genes), config), config, task, population=batch)))
             closed_rates.append(steps_per_s(lambda: run_closed(robot, ids, genome.cpg(genes), config, task, workers=2)))
+            done()
     ratios = np.array(closed_rates) / np.array(open_rates)
     return {"closed_loop_steps_per_s": float(np.median(closed_rates)), "open_loop_steps_per_s": float(np.median(open_rates)),
             "closed_loop_over_open_loop": float(np.median(ratios))}

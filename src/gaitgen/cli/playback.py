@@ -52,7 +52,8 @@ def cmd_replay(args: argparse.Namespace) -> None:
     if video is not None:
         from gaitgen.playback.render import VIDEO_FPS, frames, save_video
 
-        count = save_video(frames(load(), video_frames(traj)), video, VIDEO_FPS)
+        qpos = video_frames(traj)
+        count = save_video(frames(load(), qpos), video, VIDEO_FPS, total=len(qpos))
         summary["video"] = str(video)
         summary["video_frames"] = count
 
@@ -108,7 +109,7 @@ def cmd_race(args: argparse.Namespace) -> None:
         save_plot(result, plot)
         summary["plot"] = str(plot)
     if video is not None:
-        summary["video_frames"] = save_video(video_frames(result), video, VIDEO_FPS)
+        summary["video_frames"] = save_video(video_frames(result), video, VIDEO_FPS, total=len(result.frames))
         summary["video"] = str(video)
 
     def human(s: dict[str, Any]) -> None:

@@ -12,6 +12,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
+from gaitgen.progress import counted  # noqa: E402
 from gaitgen.storage import atomic_path  # noqa: E402
 from gaitgen.robots import RobotModel  # noqa: E402
 
@@ -53,14 +54,18 @@ def save_image(image: np.ndarray, path: Path) -> None:
         iio.imwrite(tmp, image, extension=".png")
 
 
-def save_video(images: Iterable[np.ndarray], path: Path, fps: int) -> int:
-    """Encode an MP4 (H.264 via imageio-ffmpeg); returns the number of frames."""
+def save_video(images: Iterable[np.ndarray], path: Path, fps: int, total: int | None = None) -> int:
+    """Encode an MP4 (H.264 via imageio-ffmpeg); returns the number of frames.
+
+    The frames are counted on stderr as they are rendered and written (`total`: how many will come,
+    if the caller knows): software rendering takes minutes for a 30 s film, and silence looks hung.
+    """
     import imageio.v2 as imageio
 
     count = 0
     with atomic_path(path) as tmp:
         with imageio.get_writer(tmp, fps=fps, codec="libx264", format="FFMPEG", macro_block_size=8) as writer:
-            for image in images:
+            for image in counted(images, f"video {path.name}", total, "frames"):
                 writer.append_data(image)
                 count += 1
     return count
