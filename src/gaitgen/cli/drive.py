@@ -7,7 +7,7 @@ from typing import Any
 
 from gaitgen.cli.playback import output
 from gaitgen.cli.support import command, emit
-from gaitgen.options import positive
+from gaitgen.options import inward, positive
 
 SCHEDULE_HELP = (
     "when to do what: 'TIME:COMMAND[@SPEED] ...' in seconds from the start, e.g. "
@@ -38,7 +38,7 @@ def cmd_drive(args: argparse.Namespace) -> None:
     run = drive(robot, segments, seconds, speeds, keep_qpos=args.video is not None)
     summary: dict[str, Any] = {"seconds": seconds, "fell": run.fall_time_s is not None,
                                "fall_time_s": run.fall_time_s, "segments": segment_rows(run),
-                               "speed_ranges": {name: [round(v, 4) for v in m.range] for name, m in speeds.items()},
+                               "speed_ranges": {name: list(m.range) for name, m in speeds.items()},
                                "speed_knobs": {name: m.knob for name, m in speeds.items()},
                                "speed_units": {name: m.unit for name, m in speeds.items()}}
     if args.plot is not None:
@@ -66,7 +66,8 @@ def _human(s: dict[str, Any]) -> None:
         drift = _cell(row["drift_m"], 9) if "drift_m" in row else " " * 9
         print(f"{row['t0']:>6.1f}  {row['t1']:>6.1f}  {name:<16}  {'  '.join(cells)}  {drift}".rstrip())
     for name, (low, high) in s["speed_ranges"].items():
-        print(f"{name}: shipped speed range {low:.3f} to {high:.3f} {s['speed_units'][name]} (its {s['speed_knobs'][name]} scaled)")
+        low, high = inward(low, high)  # printed bounds that @SPEED takes
+        print(f"{name}: shipped speed range {low} to {high} {s['speed_units'][name]} (its {s['speed_knobs'][name]} scaled)")
     for key in ("plot", "video"):
         if key in s:
             print(f"wrote {s[key]}")

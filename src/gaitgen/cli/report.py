@@ -11,7 +11,7 @@ from gaitgen.errors import UsageError
 
 
 def cmd_report(args: argparse.Namespace) -> None:
-    from gaitgen.report.html import build, is_run, render
+    from gaitgen.report.html import build, render
     from gaitgen.storage import atomic_write, writable
 
     directory = Path(args.directory)
@@ -23,18 +23,24 @@ def cmd_report(args: argparse.Namespace) -> None:
     page = build(directory, out)
     text = render(page)
     atomic_write(out, text.encode())
-    summary = {"page": str(out), "kind": "run" if is_run(directory) else "experiment", "title": page.title,
+    summary = {"page": str(out), "kind": page.kind, "title": page.title,
                "images": page.images, "videos": page.videos, "bytes": len(text.encode())}
 
     def human(s: dict[str, Any]) -> None:
-        print(f"wrote {s['page']} ({s['kind']}: {s['images']} images, {s['videos']} videos, {s['bytes'] / 1e6:.2f} MB)")
+        print(f"wrote {s['page']} ({s['kind']}: {_count(s['images'], 'image')}, {_count(s['videos'], 'video')}, "
+              f"{s['bytes'] / 1e6:.2f} MB)")
 
     emit(summary, args.json, human)
 
 
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}{'' if n == 1 else 's'}"
+
+
 def _add_report(sub: argparse._SubParsersAction) -> None:
-    parser = command(sub, "report", "one self-contained HTML page for a run or experiment directory", cmd_report)
-    parser.add_argument("directory", metavar="DIR", help="a run directory (with best.json) or an experiment's")
+    parser = command(sub, "report", "one self-contained HTML page for a run, robustness or experiment directory", cmd_report)
+    parser.add_argument("directory", metavar="DIR", help="a run directory (with best.json), a `gaitgen robustness` one (robustness.json) "
+                        "or an experiment's")
     parser.add_argument("--out", metavar="PAGE.html", help="the page to write (default DIR/report.html)")
 
 

@@ -27,7 +27,8 @@ def emit(summary: dict[str, Any], as_json: bool, human: Callable[[dict[str, Any]
 
 
 def print_pairs(summary: dict[str, Any]) -> None:
-    """One `key  value` line a value; nested tables as dotted keys (lanes.sine.speed_mps), lists joined."""
+    """One `key  value` line a value; nested tables as dotted keys (lanes.sine.speed_mps), lists joined,
+    a list of tables a line each (runs[0]  seed 41, speed_mps 0.45): text, never a Python repr."""
     flat = dict(_flatten(summary))
     width = max(len(k) for k in flat)
     for key, value in flat.items():
@@ -38,6 +39,9 @@ def _flatten(table: dict[str, Any], prefix: str = ""):
     for key, value in table.items():
         if isinstance(value, dict) and value:
             yield from _flatten(value, f"{prefix}{key}.")
+        elif isinstance(value, (list, tuple)) and value and all(isinstance(v, dict) for v in value):
+            for k, row in enumerate(value):
+                yield f"{prefix}{key}[{k}]", row
         else:
             yield f"{prefix}{key}", value
 
@@ -48,7 +52,9 @@ def _text(value: Any) -> str:
     if isinstance(value, float):
         return f"{value:.4g}"
     if isinstance(value, (list, tuple)):
-        return ", ".join(_text(v) for v in value)
+        return ", ".join(_text(v) for v in value) or "none"
+    if isinstance(value, dict):  # a table inside a list of tables
+        return ", ".join(f"{k} {_text(v)}" for k, v in value.items()) or "none"
     return str(value)
 
 

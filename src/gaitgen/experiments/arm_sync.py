@@ -41,11 +41,11 @@ class ArmRun:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--tau", type=positive(float, "--tau"), default=0.3, help="time constant tau, s (period 2 pi tau; default 0.3)")
-    parser.add_argument("--amplitude", type=positive(float, "--amplitude"), default=0.35, help="swing amplitude sqrt(E), rad (default 0.35)")
-    parser.add_argument("--coupling", type=positive(float, "--coupling"), default=0.5, help="|b| of the shoulder-shoulder connection (default 0.5)")
-    parser.add_argument("--alpha", type=positive(float, "--alpha"), default=1.0, help="convergence rate alpha (default 1)")
-    parser.add_argument("--seconds", type=positive(float, "--seconds"), default=20.0, help="episode length after the settle, s (default 20)")
+    parser.add_argument("--tau", type=positive(float, "--tau", 10.0), default=0.3, help="time constant tau, s (period 2 pi tau; default 0.3)")
+    parser.add_argument("--amplitude", type=positive(float, "--amplitude", 2.0), default=0.35, help="swing amplitude sqrt(E), rad (default 0.35)")
+    parser.add_argument("--coupling", type=positive(float, "--coupling", 10.0), default=0.5, help="|b| of the shoulder-shoulder connection (default 0.5)")
+    parser.add_argument("--alpha", type=positive(float, "--alpha", 100.0), default=1.0, help="convergence rate alpha (default 1)")
+    parser.add_argument("--seconds", type=positive(float, "--seconds", 600.0), default=20.0, help="episode length after the settle, s (default 20)")
 
 
 def run(args: argparse.Namespace, out_dir: Path) -> dict[str, Any]:

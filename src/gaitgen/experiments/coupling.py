@@ -29,13 +29,13 @@ MEASURED_FRACTION = 0.25
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--tau", type=positive(float, "--tau"), default=0.1, help="time constant tau, s (default 0.1)")
-    parser.add_argument("--energy", type=positive(float, "--energy"), default=0.25, help="energy E_1, rad^2 (default 0.25)")
-    parser.add_argument("--energy2", type=positive(float, "--energy2"), help="energy E_2, rad^2 (default: E_1)")
-    parser.add_argument("--alpha", type=positive(float, "--alpha"), default=1.0, help="convergence rate alpha (default 1)")
-    parser.add_argument("--seconds", type=positive(float, "--seconds"), default=60.0, help="simulated time, s (default 60)")
-    parser.add_argument("--grid", type=within(int, "--grid", 2), default=9, help="grid points per weight (default 9)")
-    parser.add_argument("--max-weight", type=positive(float, "--max-weight"), default=1.0, help="weights run from -W to W (default 1)")
+    parser.add_argument("--tau", type=positive(float, "--tau", 10.0), default=0.1, help="time constant tau, s (default 0.1)")
+    parser.add_argument("--energy", type=positive(float, "--energy", 10.0), default=0.25, help="energy E_1, rad^2 (default 0.25)")
+    parser.add_argument("--energy2", type=positive(float, "--energy2", 10.0), help="energy E_2, rad^2 (default: E_1)")
+    parser.add_argument("--alpha", type=positive(float, "--alpha", 100.0), default=1.0, help="convergence rate alpha (default 1)")
+    parser.add_argument("--seconds", type=positive(float, "--seconds", 600.0), default=60.0, help="simulated time, s (default 60)")
+    parser.add_argument("--grid", type=within(int, "--grid", 2, 21), default=9, help="grid points per weight (default 9)")
+    parser.add_argument("--max-weight", type=positive(float, "--max-weight", 10.0), default=1.0, help="weights run from -W to W (default 1)")
 
 
 def run(args: argparse.Namespace, out_dir: Path) -> dict[str, Any]:

@@ -16,7 +16,7 @@ import numpy as np
 from gaitgen.cpg import LimitCycle, amplitude, mean_period
 from gaitgen.errors import UsageError
 from gaitgen.experiments.base import Experiment
-from gaitgen.options import positive
+from gaitgen.options import number, positive
 
 # Initial (x, v) in units of sqrt(E): three inside the cycle, three outside.
 STARTS = np.array([(0.05, 0.0), (0.0, 0.4), (-0.5, -0.3), (1.8, 0.0), (-1.2, 1.5), (0.3, -2.2)])
@@ -24,11 +24,11 @@ MEASURED_FRACTION = 0.4
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--tau", type=positive(float, "--tau"), default=0.2, help="time constant tau, s (period 2 pi tau; default 0.2)")
-    parser.add_argument("--energy", type=positive(float, "--energy"), default=0.25, help="energy E, rad^2 (amplitude sqrt(E); default 0.25)")
-    parser.add_argument("--alpha", type=positive(float, "--alpha"), default=1.0, help="convergence rate alpha (default 1)")
-    parser.add_argument("--seconds", type=positive(float, "--seconds"), default=10.0, help="simulated time, s (default 10)")
-    parser.add_argument("--dt", type=positive(float, "--dt"), default=0.01, help="integration step, s (default 0.01, the control period)")
+    parser.add_argument("--tau", type=positive(float, "--tau", 10.0), default=0.2, help="time constant tau, s (period 2 pi tau; default 0.2)")
+    parser.add_argument("--energy", type=positive(float, "--energy", 10.0), default=0.25, help="energy E, rad^2 (amplitude sqrt(E); default 0.25)")
+    parser.add_argument("--alpha", type=positive(float, "--alpha", 100.0), default=1.0, help="convergence rate alpha (default 1)")
+    parser.add_argument("--seconds", type=positive(float, "--seconds", 600.0), default=10.0, help="simulated time, s (default 10)")
+    parser.add_argument("--dt", type=number(float, "--dt", 0.001, 0.1), default=0.01, help="integration step, s (default 0.01, the control period)")
 
 
 def run(args: argparse.Namespace, out_dir: Path) -> dict[str, Any]:

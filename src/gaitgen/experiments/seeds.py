@@ -3,7 +3,8 @@
 A figure a user relies on is never the best seed's: this runs the default evolve (the same
 settings `gaitgen evolve GAIT --seed S` uses) for --runs seeds from --seed on and tabulates each
 run's validated walk (30 s by default): speed along the target, drift as a fraction of the
-distance, yaw rate (what a turning gait is scored on) and fall, with their median and minimum.
+distance, yaw rate (what a turning gait is scored on) and fall, with their median and minimum
+(seeds.csv, and seeds.png: the figure and the drift of each seed, so one bad seed shows at a glance).
 Each run is an ordinary evolve run in OUT/runs/runK, so a killed experiment continues each
 from its checkpoint.
 """
@@ -60,6 +61,8 @@ def run(args: argparse.Namespace, out_dir: Path) -> dict[str, Any]:
     _write_csv(out_dir / "seeds.csv", rows)
     figure = "yaw_rate_rps" if gait.turn else "speed_mps"
     values = np.array([gait.turn * r[figure] if gait.turn else r[figure] for r in rows])
+    _plot(out_dir / "seeds.png", rows, values, f"{gait.name}: {args.optimizer}, {args.generations} generations, "
+          f"validated over {args.validate:g} s", "yaw rate the way it turns (rad/s)" if gait.turn else "speed (m/s)")
     return {
         "gait": gait.name,
         "seeds": [r["seed"] for r in rows],
@@ -80,9 +83,32 @@ def _write_csv(path: Path, rows: list[dict[str, Any]]) -> None:
     atomic_write(path, text.getvalue().encode())
 
 
+def _plot(path: Path, rows: list[dict[str, Any]], values: np.ndarray, title: str, label: str) -> None:
+    """Each seed's figure (a fall in red) with the median and minimum, and its drift / distance."""
+    from gaitgen.plotting import pyplot, save_png
+
+    plt = pyplot()
+    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4))
+    seeds = [str(r["seed"]) for r in rows]
+    colours = ["tab:red" if r["fell"] else "tab:blue" for r in rows]
+    left.bar(seeds, values, color=colours)
+    left.axhline(float(np.median(values)), color="black", lw=1.2, label=f"median {np.median(values):.3f}")
+    left.axhline(float(values.min()), color="grey", ls="--", lw=1, label=f"minimum {values.min():.3f}")
+    left.set(xlabel="seed", ylabel=label, title="validated figure (red: fell)")
+    left.legend()
+    right.bar(seeds, [r["drift_fraction"] for r in rows], color=colours)
+    right.set(xlabel="seed", ylabel="drift / distance", title="drift as a fraction of the distance")
+    for ax in (left, right):
+        ax.grid(alpha=0.3, axis="y")
+    fig.suptitle(title)
+    fig.tight_layout()
+    save_png(fig, path, dpi=120)
+
+
 EXPERIMENT = Experiment(
     "seeds",
-    "default `evolve GAIT` over several seeds: validated speed, drift, yaw rate, fall; median and minimum",
+    "default `evolve GAIT` over several seeds: validated speed, drift, yaw rate, fall; median and minimum "
+    "(seeds.png, seeds.csv)",
     run,
     add_arguments,
 )

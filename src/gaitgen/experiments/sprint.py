@@ -66,14 +66,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--contrast", default=DEFAULT_CONTRAST,
                         help=f"a second result on the same schedule, beside it (default {DEFAULT_CONTRAST}, the plain "
                              "walk; 'none': no second lane)")
-    parser.add_argument("--steps", type=positive(int, "--steps"), default=4, help="number of tau changes (default 4)")
+    parser.add_argument("--steps", type=positive(int, "--steps", 20), default=4, help="number of tau changes (default 4)")
     parser.add_argument("--factor", type=number(float, "--factor", 0, 1, above=True, below=True), default=0.9,
                         help="tau multiplier at each change, < 1 (default 0.9)")
     parser.add_argument("--start", type=number(float, "--start", 0, 4, above=True), default=1.5,
                         help="tau multiplier of the first segment (default 1.5: 1 / 1.5 of the gait's own frequency)")
     parser.add_argument("--contrast-start", type=number(float, "--contrast-start", 0, 4, above=True), default=1.0,
                         help="tau multiplier of the contrast's first segment (default 1: its own tau)")
-    parser.add_argument("--hold", type=within(float, "--hold", HELD_S), default=7.0,
+    parser.add_argument("--hold", type=within(float, "--hold", HELD_S, 60.0), default=7.0,
                         help=f"seconds per tau, >= {HELD_S:g} (default 7)")
 
 

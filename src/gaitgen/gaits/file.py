@@ -115,7 +115,10 @@ def load_gait(name_or_path: str, robot: RobotModel | None = None) -> Gait:
     if path.suffix == ".toml" or path.exists():
         if not path.is_file():
             raise UsageError(f"gait file {name_or_path} not found")
-        text, label = path.read_text(), str(path)
+        try:
+            text, label = path.read_text(encoding="utf-8"), str(path)
+        except (OSError, UnicodeDecodeError) as error:  # a binary or unreadable file: one line, not a traceback
+            raise UsageError(f"gait file {path}: cannot read it as text ({error.__class__.__name__}: {error})") from None
     else:
         shipped = resources.files("gaitgen.gaits") / f"{name_or_path}.toml"
         if not shipped.is_file():
@@ -158,8 +161,7 @@ def _range(value: list[float], field: str) -> tuple[float, float]:
 
 def _check_joints(data: dict[str, Any], label: str, robot: RobotModel | None) -> None:
     """Joint names: the robot's, and every per-joint key naming a joint of network.joints."""
-    side = data["network"]["joints"]
-    where = f"gait {label}"
+    side, where = data["network"]["joints"], f"gait {label}"
     if robot is not None:
         for joint in side:
             if joint not in robot.joint_names:
@@ -237,10 +239,8 @@ def _parse(data: dict[str, Any], source: str, where: str) -> Gait:
 
 
 def _contact(table: dict[str, Any] | None, where: str) -> Contact | None:
-    if table is None:
-        return None
-    return Contact(_range(table["gain"], f"{where}feedback.contact.gain"),
-                   _range(table["phase"], f"{where}feedback.contact.phase"))
+    return None if table is None else Contact(_range(table["gain"], f"{where}feedback.contact.gain"),
+                                              _range(table["phase"], f"{where}feedback.contact.phase"))
 
 
 def _reflex(rule: dict[str, Any], where: str) -> Reflex:

@@ -16,7 +16,6 @@ ranges need the speed maps and are checked by `gaitgen.playback.drive` before an
 
 from __future__ import annotations
 
-import math
 import re
 import tomllib
 from dataclasses import dataclass
@@ -24,7 +23,8 @@ from functools import lru_cache
 from pathlib import Path
 
 from gaitgen.errors import UsageError
-from gaitgen.playback.steer import STOP
+from gaitgen.options import MAX_SECONDS, out_of_bounds
+from gaitgen.playback.steer import MORPH_S, POSTURE_S, STOP
 from gaitgen.results import Result, read_result, shipped_results
 
 COMMAND_RESULTS = {"forward": "frontal", "left": "lateral-left", "right": "lateral-right",
@@ -80,7 +80,7 @@ def read_schedule(text: str) -> tuple[Segment, ...]:
         match = _TOKEN.match(token)
         if match is None:
             raise UsageError(f"schedule: {token!r} is not TIME:COMMAND or TIME:COMMAND@SPEED (e.g. 8:left, 0:forward@0.2)")
-        at = _number(match["at"], f"schedule: {token!r}: time")
+        at = _number(match["at"], f"schedule: {token!r}: time", MAX_SECONDS)
         speed = None if match["speed"] is None else _number(match["speed"], f"schedule: {token!r}: speed")
         segments.append(Segment(at, match["command"], speed))
     return check_segments(segments, "schedule")
@@ -103,7 +103,7 @@ def parse_table(data: dict, where: str) -> tuple[Segment, ...]:
         if not isinstance(row["command"], str):
             raise UsageError(f"{label}.command: must be a string")
         speed = row.get("speed")
-        segments.append(Segment(_value(row["at"], f"{label}.at"), row["command"],
+        segments.append(Segment(_value(row["at"], f"{label}.at", MAX_SECONDS), row["command"],
                                 None if speed is None else _value(speed, f"{label}.speed")))
     return check_segments(segments, f"schedule file {where}")
 
@@ -128,7 +128,34 @@ def check_segments(segments: list[Segment], where: str) -> tuple[Segment, ...]:
         if not after.at >= before.at + TICK_S - 1e-9:
             raise UsageError(f"{where}: times must increase (by a {TICK_S * 1000:g} ms tick at least): {after.command} "
                              f"at {after.at:g} s comes after {before.command} at {before.at:g} s")
+    for k, (segment, after) in enumerate(zip(segments, segments[1:])):
+        needed, what = switch_s(segments[k - 1] if k else None, segment)
+        if after.at - segment.at < needed - 1e-9:
+            raise UsageError(f"{where}: {_label(segment)} at {segment.at:g} s lasts {after.at - segment.at:g} s, less "
+                             f"than its switch takes ({needed:g} s: {what}); start {after.command} at "
+                             f"{segment.at + needed:g} s or later")
     return tuple(segments)
+
+
+def switch_s(before: Segment | None, segment: Segment) -> tuple[float, str]:
+    """How long `steer.Driver`'s switch into `segment` takes after `before` (None: the start, standing),
+    and what it is: a segment cut shorter would hand the next one a half-done morph, unmeasured."""
+    if segment.command == STOP:
+        if before is None or before.command == STOP:
+            return 0.0, "none"
+        return POSTURE_S + MORPH_S, f"the stand posture over {POSTURE_S:g} s, then the swing out over {MORPH_S:g} s"
+    fade_in = drive_commands()[segment.command].settle_s
+    if before is None or before.command == STOP:
+        return fade_in, f"{segment.command} fades in over its settle"
+    if before.command != segment.command:
+        return POSTURE_S + MORPH_S + fade_in, f"a change of gait: a stop, then {segment.command} fades in"
+    if before.speed == segment.speed:
+        return 0.0, "none"
+    return MORPH_S, "a speed change"
+
+
+def _label(segment: Segment) -> str:
+    return segment.command if segment.speed is None else f"{segment.command}@{segment.speed:g}"
 
 
 def check_length(segments: tuple[Segment, ...], seconds: float) -> None:
@@ -139,20 +166,23 @@ def check_length(segments: tuple[Segment, ...], seconds: float) -> None:
 
 
 def default_seconds(segments: tuple[Segment, ...]) -> float:
-    return segments[-1].at + 6.0
+    """The last segment's start + 6 s, within the longest run."""
+    return min(segments[-1].at + 6.0, MAX_SECONDS)
 
 
-def _number(text: str, label: str) -> float:
+def _number(text: str, label: str, below: float | None = None) -> float:
+    """A finite number (below `below`: a time, within the longest run), the rule options follow."""
     try:
         value = float(text)
     except ValueError:
         raise UsageError(f"{label} must be a number, got {text!r}") from None
-    if not math.isfinite(value):
-        raise UsageError(f"{label} must be finite, got {text!r}")
+    complaint = out_of_bounds(value, label, None, below, below=True)
+    if complaint:
+        raise UsageError(complaint)
     return value
 
 
-def _value(value, label: str) -> float:
+def _value(value, label: str, below: float | None = None) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise UsageError(f"{label}: must be a number")
-    return _number(str(value), label)
+    return _number(str(value), label, below)

@@ -43,6 +43,7 @@ import numpy as np
 
 from gaitgen.cpg import LimitCycle
 from gaitgen.errors import UsageError
+from gaitgen.options import inward
 from gaitgen.results import Result
 from gaitgen.robots import RobotModel
 from gaitgen.sim.commands import CommandShaper
@@ -126,8 +127,9 @@ class SpeedMap:
             raise UsageError(f"{self.command}@{speed:g}: {self.command} has no shipped speed range (it fell at "
                              "every scale in the speed map)")
         if not low - 1e-9 <= speed <= high + 1e-9:
+            shown = inward(low, high)
             raise UsageError(f"{self.command}@{speed:g}: speed outside the shipped range of {self.command}, "
-                             f"{low:.3f} to {high:.3f} {self.unit}")
+                             f"{shown[0]} to {shown[1]} {self.unit}")
         return float(np.interp(speed, self.speeds, self.scales))
 
 

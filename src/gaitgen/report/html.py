@@ -3,7 +3,8 @@
 A run directory (it has best.json) gets its settings (run.toml), the fitness curves (plots/
 fitness.png, or drawn from history.csv by the same function), the best gait's metrics and parameters, a plot of
 CPG command against simulated joint angle for each gait joint (a short replay, made here,
-the thesis' Fig. 3.5) and its videos. Any other directory is an experiment's: every PNG and
+the thesis' Fig. 3.5) and its videos. A `gaitgen robustness --out` directory (robustness.json) gets
+the suite's section and then its tables. Any other directory is an experiment's: every PNG and
 CSV table under it. Images are embedded (base64) so the page can be mailed; a video is
 embedded when small and otherwise referenced relative to the page, so keep it beside it.
 
@@ -58,6 +59,7 @@ class Page:
     sections: list[str]  # HTML fragments
     images: int
     videos: int
+    kind: str = "experiment"  # run, robustness (a `gaitgen robustness --out` directory) or experiment
 
 
 def is_run(directory: Path) -> bool:
@@ -101,12 +103,12 @@ def _run_page(directory: Path, page_path: Path) -> Page:
     images += 1
     if (directory / "robustness" / "robustness.json").is_file():
         sections.append(_robustness_section(directory / "robustness"))
-        images += 1
+        images += (directory / "robustness" / "push.png").is_file()
     videos = sorted(directory.glob("*.mp4"))
     if videos:
         sections.append("<h2>Video</h2>" + "".join(_video(v, page_path) for v in videos))
     title = f"gaitgen run {directory.resolve().name}: {best['gait'].get('name', '?')}, {best['oscillator']}"
-    return Page(title, sections, images, len(videos))
+    return Page(title, sections, images, len(videos), "run")
 
 
 def _best_section(best: dict[str, Any]) -> str:
@@ -148,13 +150,17 @@ def _joint_plot(result_path: Path) -> tuple[bytes, str]:
 def _robustness_section(directory: Path) -> str:
     """`gaitgen robustness`'s figures (its robustness.json and push.png in `directory`): what a
     run's walk survives, beside how it walks (`gaitgen robustness DIR/best.json --out DIR/robustness`)."""
-    suite = json.loads((directory / "robustness.json").read_text())
-    summary = {"survived": f"{suite['survived']} of {suite['total']} cases ({_number(suite['seconds'])} s each)",
-               "nominal distance (m)": suite["nominal_distance_m"], "max bump (m)": suite["max_bump_m"],
-               **{f"max push {side} (N s)": value for side, value in suite["max_push_Ns"].items()},
-               **{f"max slope {side} (deg)": value for side, value in suite["max_slope_deg"].items()},
-               "friction": suite["friction_range"], "mass": suite["mass_range"],
-               "servo gain": suite["servo_gain_range"], "max delay (ms)": suite["max_delay_ms"]}
+    suite = _read_suite(directory)
+    try:
+        summary = {"survived": f"{suite['survived']} of {suite['total']} cases ({_number(suite['seconds'])} s each)",
+                   "nominal distance (m)": suite["nominal_distance_m"], "max bump (m)": suite["max_bump_m"],
+                   **{f"max push {side} (N s)": value for side, value in suite["max_push_Ns"].items()},
+                   **{f"max slope {side} (deg)": value for side, value in suite["max_slope_deg"].items()},
+                   "friction": suite["friction_range"], "mass": suite["mass_range"],
+                   "servo gain": suite["servo_gain_range"], "max delay (ms)": suite["max_delay_ms"]}
+    except (KeyError, TypeError, AttributeError) as error:
+        raise UsageError(f"report: {directory / 'robustness.json'} is not a gaitgen robustness summary "
+                         f"({error.__class__.__name__}: {error})") from None
     parts = ["<h2>Robustness</h2>", _pairs_table(summary, key_prefix="robustness")]
     if (directory / "push.png").is_file():
         parts.append(_figure((directory / "push.png").read_bytes(), "largest push survived at all four phases, by direction"))
@@ -169,9 +175,12 @@ def _experiment_page(directory: Path, page_path: Path) -> Page:
     videos = sorted(directory.rglob("*.mp4"))
     if not (pictures or tables or videos):
         raise UsageError(f"report: {directory} holds no best.json (a run) and no PNG, CSV or MP4 files (an experiment)")
-    sections = []
+    sections, kind, title, images = [], "experiment", f"gaitgen experiment {directory.resolve().name}", 0
     if (directory / "robustness.json").is_file():  # a `gaitgen robustness --out` directory: its push plot is in the section
+        suite = _read_suite(directory)
+        kind, title = "robustness", f"gaitgen robustness {directory.resolve().name}: {suite.get('gait', '?')}"
         sections.append(_robustness_section(directory))
+        images = int((directory / "push.png") in pictures)
         pictures = [p for p in pictures if p != directory / "push.png"]
     if pictures:
         sections.append("<h2>Figures</h2>" + "".join(
@@ -180,7 +189,7 @@ def _experiment_page(directory: Path, page_path: Path) -> Page:
         sections.append(f"<h2>{html.escape(str(table.relative_to(directory)))}</h2>" + _csv_table(table))
     if videos:
         sections.append("<h2>Videos</h2>" + "".join(_video(v, page_path) for v in videos))
-    return Page(f"gaitgen experiment {directory.resolve().name}", sections, len(pictures), len(videos))
+    return Page(title, sections, images + len(pictures), len(videos), kind)
 
 
 # --- pieces -----------------------------------------------------------------------------------
@@ -244,6 +253,18 @@ def _read_csv(path: Path) -> list[dict[str, str]]:
             return list(csv.DictReader(handle))
     except (OSError, UnicodeDecodeError, csv.Error) as error:
         raise UsageError(f"report: cannot read {path} ({error})") from None
+
+
+def _read_suite(directory: Path) -> dict[str, Any]:
+    """`gaitgen robustness`'s robustness.json in `directory`."""
+    path = directory / "robustness.json"
+    try:
+        suite = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise UsageError(f"report: cannot read {path} ({error})") from None
+    if not isinstance(suite, dict):
+        raise UsageError(f"report: {path} is not a gaitgen robustness summary")
+    return suite
 
 
 def _read_toml(path: Path) -> dict[str, Any]:
