@@ -52,7 +52,7 @@ def cmd_evolve(args: argparse.Namespace) -> None:
     given = {"gait": args.gait, "optimizer": args.optimizer, "oscillator": args.oscillator,
              "population": args.population, "generations": args.generations, "seed": args.seed,
              "workers": args.workers, "backend": args.backend, "address": args.address, "episode_s": args.episode,
-             "validate_s": args.validate, "worlds": args.worlds}
+             "validate_s": args.validate, "worlds": args.worlds, "start_noise_rad": args.start_noise}
     if args.gait is None and not (args.resume and args.out):
         raise UsageError("gaitgen evolve: give a GAIT to start a run, or --out DIR --resume to continue one")
     config = RunConfig(**{k: v for k, v in given.items() if v is not None})
@@ -115,6 +115,10 @@ def _add_evolve(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--worlds", type=positive(int, "--worlds"),
                         help="score each candidate in the nominal world and K - 1 randomised ones (new each generation, "
                              "from the seed; ranges: the gait's [worlds] table); default: the gait's [worlds] count, or 1")
+    parser.add_argument("--start-noise", type=within(float, "--start-noise", 0.0, 0.01), metavar="RAD",
+                        help=f"each generation's episodes start with the joint angles off by N(0, RAD), drawn anew each "
+                             f"generation, so no walk lives on one numerical trajectory (default {defaults.start_noise_rad:g}; "
+                             "0: the exact stand keyframe)")
     parser.add_argument("--out", help="run directory (default runs/GAIT-OPTIMIZER-OSCILLATOR-sSEED)")
     parser.add_argument("--resume", action="store_true",
                         help="continue the run in --out: its settings come from its run.toml")

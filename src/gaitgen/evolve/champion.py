@@ -7,7 +7,11 @@ their validation fitness) and the first that passes the checks is the champion:
 - it survives `TRIALS` perturbed starts over the validation episode (`sim.trials`: joint angles
   off by 1e-4 rad, one with the solver's warm start kept): a walk that lives on one numerical
   trajectory only is no walk;
-- at the end of the run, it also walks `LONG_S` seconds without a fall.
+- at the end of the run, it also survives `FINAL_TRIALS` more perturbed starts (other draws) and
+  walks `LONG_S` seconds without a fall.
+
+Four starts a champion change keep the checks cheap during the run; the twenty at the end are
+what the result file reports (and what `gaitgen replay --trials 20` repeats with its own draws).
 
 The checks run lazily, down the ranking until one passes, and their outcome is stored in the
 archive entry (and so in the checkpoint): an entry below the champion is never checked, so the
@@ -25,6 +29,8 @@ import numpy as np
 from gaitgen.sim.trials import TRIAL_KEY, TRIALS, passed, summary
 
 LONG_S = 120.0  # a champion's last check: this long in the nominal world without a fall
+FINAL_TRIALS = 20  # perturbed starts of the final champion
+FINAL_KEY = 1  # beside (seed, generation, TRIAL_KEY): the final trials' own draws
 
 Entry = dict[str, Any]
 
@@ -50,10 +56,18 @@ def checker(evaluator, seed: int, validate_s: float, final: bool) -> Callable[[E
             entry["trials"] = summary(metrics)
         if not passed(entry["trials"]):
             return False
-        if final and "long" not in entry:
+        if not final:
+            return True
+        if "final_trials" not in entry:
+            metrics = evaluator.trials(np.asarray(entry["genes"]), validate_s, FINAL_TRIALS,
+                                       [seed, entry["generation"], TRIAL_KEY, FINAL_KEY])
+            entry["final_trials"] = summary(metrics)
+        if not passed(entry["final_trials"]):
+            return False
+        if "long" not in entry:
             entry["long"] = evaluator.nominal(np.asarray(entry["genes"]), LONG_S).row(0)
             entry["long"]["episode_s"] = LONG_S
-        return not final or not entry["long"]["fell"]
+        return not entry["long"]["fell"]
 
     return check
 

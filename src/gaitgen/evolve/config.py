@@ -17,7 +17,7 @@ from gaitgen.robots import load
 BACKENDS = ("local", "ray")
 # What a resumed run must share with the run it continues (generations may grow).
 RESUME_KEYS = ("gait", "optimizer", "oscillator", "population", "seed", "episode_s", "validate_s", "settle_s",
-                "worlds")
+                "worlds", "start_noise_rad")
 
 
 @dataclass(frozen=True)
@@ -35,6 +35,7 @@ class RunConfig:
     settle_s: float = 0.5
     validate_s: float = 30.0
     worlds: int | None = None  # None: the gait's [worlds] count (1: the nominal world only)
+    start_noise_rad: float = 1e-4  # each generation's episodes start with joint angles off by N(0, this); 0: exact
 
     def check(self) -> None:
         if self.optimizer not in OPTIMIZERS:
@@ -53,6 +54,8 @@ class RunConfig:
             raise UsageError(f"--episode must be > 0 seconds, got {self.episode_s}")
         if self.worlds is not None and self.worlds < 1:
             raise UsageError(f"--worlds must be >= 1, got {self.worlds}")
+        if not 0 <= self.start_noise_rad <= 0.01:
+            raise UsageError(f"--start-noise must be in [0, 0.01] rad, got {self.start_noise_rad}")
         if not self.validate_s > 0:
             raise UsageError(f"--validate must be > 0 seconds, got {self.validate_s}")
 
@@ -93,7 +96,7 @@ def resumed_config(out: Path, given: dict[str, Any]) -> RunConfig:
 
 FLAGS = {"gait": "GAIT", "episode_s": "--episode", "validate_s": "--validate", "settle_s": "settle"} | {
     k: f"--{k}" for k in ("optimizer", "oscillator", "population", "seed", "generations", "workers", "backend",
-                          "address", "worlds")}
+                          "address", "worlds")} | {"start_noise_rad": "--start-noise"}
 
 
 def differing_setting(out: Path, config: RunConfig) -> str | None:

@@ -37,10 +37,14 @@ from gaitgen.gaits import Gait, Genome, load_gait, parse_gait
 from gaitgen.plotting import save_png
 from gaitgen.results import result_data, write_result
 from gaitgen.robots import load
+from gaitgen.sim.evaluate import gait_worlds
+from gaitgen.sim.state import Start
 from gaitgen.sim.timeline import EpisodeConfig
+from gaitgen.sim.worlds import World
 from gaitgen.storage import atomic_write
 
 GAIT_FILE = "gait.toml"  # the run's own copy of its gait file: a resume reads it, not the path given
+TRAIN_KEY = 2**32 - 3  # the training starts' stream beside a run's seed and generation
 PLOT_EVERY_S = 10.0  # a plot costs about 0.15 s: redrawn every generation it would cost a tenth of a run
 
 
@@ -166,7 +170,7 @@ def _generations(config: RunConfig, gait: Gait, genome: Genome, episode: Episode
         "validation_fell": champion["validation"]["fell"],
         "validation_fall_time_s": champion["validation"]["fall_time_s"],
         "champion_generation": champion["generation"],
-        "trials": champion.get("trials"),
+        "trials": champion.get("final_trials", champion.get("trials")),
         "long_episode": champion.get("long"),
         "holdout_fitness": champion.get("holdout"),
         "generations": config.generations,
@@ -180,12 +184,16 @@ def _generations(config: RunConfig, gait: Gait, genome: Genome, episode: Episode
 def generation_worlds(config: RunConfig, gait: Gait, generation: int) -> tuple:
     """The worlds every candidate of a generation is scored in: the nominal one and worlds - 1 drawn
     from the gait's ranges with a generator seeded by (seed, generation), so a resumed run, any
-    number of workers and the Ray backend see the same worlds."""
-    if (config.worlds or 1) <= 1:
-        return ()
-    from gaitgen.sim.evaluate import gait_worlds
-
-    return gait_worlds(gait, config.episode_s, config.worlds, [config.seed, generation])
+    number of workers and the Ray backend see the same worlds. Each starts from the stand pose with
+    its joint angles off by N(0, start_noise_rad) (drawn from (seed, generation, world)): with a new
+    start each generation the optimiser cannot climb one numerical trajectory (a knife edge)."""
+    worlds = (World(),)
+    if (config.worlds or 1) > 1:
+        worlds = gait_worlds(gait, config.episode_s, config.worlds, [config.seed, generation])
+    if not config.start_noise_rad:
+        return () if len(worlds) == 1 else worlds
+    return tuple(dataclasses.replace(w, start=Start(config.start_noise_rad, (config.seed, generation, TRAIN_KEY, k)))
+                 for k, w in enumerate(worlds))
 
 
 def _write_best(config: RunConfig, gait: Gait, genome: Genome, episode: EpisodeConfig,
@@ -198,7 +206,7 @@ def _write_best(config: RunConfig, gait: Gait, genome: Genome, episode: EpisodeC
     write_result(out / "best.json", result_data(
         gait=gait, genome=genome, genes=np.asarray(champion["genes"]), run=run, generation=champion["generation"],
         metrics=champion["metrics"], validation=champion["validation"], episode=episode,
-        validation_s=config.validate_s, holdout=holdout, trials=champion.get("trials"), long=champion.get("long")))
+        validation_s=config.validate_s, holdout=holdout, trials=champion.get("final_trials", champion.get("trials")), long=champion.get("long")))
     return champion
 
 

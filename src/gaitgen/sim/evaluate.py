@@ -57,7 +57,7 @@ class Evaluator:
         self.joint_ids = robot.joint_ids(gait.joints)
         self.engine = Engine(robot, workers)
         self.steps_simulated = 0
-        self.worlds: tuple[World, ...] = ()  # set per generation by the run: () is the nominal world alone
+        self.worlds: tuple[World, ...] = ()  # set per generation by the run: () is the nominal world alone, from the exact keyframe
         self._last: tuple[np.ndarray, EpisodeConfig, Trajectories] | None = None
 
     def close(self) -> None:
@@ -95,7 +95,7 @@ class Evaluator:
         return self.task.score(traj)
 
     def __call__(self, genes: np.ndarray, config: EpisodeConfig | None = None) -> Metrics:
-        if len(self.worlds) > 1:
+        if self.worlds:
             return self._in_worlds(np.atleast_2d(genes), self._config(config))
         return self.score(self.trajectories(genes, config))
 
@@ -151,7 +151,8 @@ class Evaluator:
         genes, config, earlier = self._last
         longer = dataclasses.replace(config, episode_s=episode_s)
         row = earlier.rows(np.array([index]))
-        if row.fall_step[0] >= 0 or episode_s < config.episode_s or self.gait.closed_loop or config.tau_factors:
+        if (row.fall_step[0] >= 0 or episode_s < config.episode_s or self.gait.closed_loop or config.tau_factors
+                or self.worlds):  # (the training episodes were not the nominal world's)
             worlds, self.worlds = self.worlds, ()  # run again
             try:
                 return self(genes[index : index + 1], longer)
