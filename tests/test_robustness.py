@@ -217,11 +217,15 @@ def test_a_generation_s_worlds_are_shared_and_drawn_from_the_seed(robot):
     gait = load_gait("frontal-robust", robot)
     config = RunConfig(gait="frontal-robust", seed=5, worlds=4)
     first = generation_worlds(config, gait, 3)
-    assert len(first) == 4 and first[0] == World() and len(set(first)) == 4
+    assert len(first) == 4 and first[0].physical() == World() and len(set(first)) == 4
     assert generation_worlds(config, gait, 3) == first  # every candidate, any worker, a resume: the same
     assert generation_worlds(config, gait, 4) != first  # new ones each generation
     assert generation_worlds(RunConfig(gait="frontal-robust", seed=6, worlds=4), gait, 3) != first
-    assert generation_worlds(RunConfig(gait="frontal", seed=5, worlds=1), gait, 3) == ()
+    # every world starts off the exact keyframe, by a draw of its own (the nominal world too)
+    assert len({w.start for w in first}) == 4 and all(w.start.sigma_rad == config.start_noise_rad for w in first)
+    alone = generation_worlds(RunConfig(gait="frontal", seed=5, worlds=1), gait, 3)
+    assert len(alone) == 1 and alone[0].physical() == World() and alone[0].start is not None
+    assert generation_worlds(RunConfig(gait="frontal", seed=5, worlds=1, start_noise_rad=0.0), gait, 3) == ()
 
 
 def test_fitness_in_worlds_is_the_mean_over_them_and_the_rest_is_the_nominal_world(robot, tmp_path):
