@@ -30,7 +30,7 @@ from gaitgen.errors import UsageError
 from gaitgen.evolve.run import RunConfig, evolve
 from gaitgen.gaits import Genome, load_gait
 from gaitgen.sim.distributed import RayEvaluator, chunks, merge
-from gaitgen.sim.timeline import EpisodeConfig
+from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.sim.evaluate import Evaluator
 from gaitgen.sim.task import Metrics
 

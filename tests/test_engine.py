@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from gaitgen.gaits import Genome, load_gait
-from gaitgen.sim.commands import open_loop_commands
+from gaitgen.control.shaping import open_loop_commands
 from gaitgen.sim.engine import Engine, run_per_step
 from gaitgen.sim.trajectories import Trajectories
-from gaitgen.sim.timeline import EpisodeConfig
+from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.sim.evaluate import Evaluator
 from gaitgen.sim.task import FAILED_FITNESS, Task
 

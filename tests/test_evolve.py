@@ -171,7 +171,7 @@ def test_a_known_walk_walks_and_a_known_bad_gait_falls_every_time(capsys):
 
     from gaitgen.gaits import load_gait
     from gaitgen.robots import load
-    from gaitgen.sim.timeline import EpisodeConfig
+    from gaitgen.control.timeline import EpisodeConfig
     from gaitgen.sim.evaluate import Evaluator
     import numpy as np
 

@@ -104,8 +104,8 @@ def test_sprint_runs_a_result_on_the_schedule_beside_the_plain_walk(frontal, tmp
 @pytest.mark.parametrize("kind", ["limit-cycle", "sine", "fourier"])
 def test_every_oscillator_model_stays_continuous_through_a_tau_schedule(kind: str) -> None:
     from gaitgen.robots import load
-    from gaitgen.sim.commands import cpg_targets
-    from gaitgen.sim.timeline import EpisodeConfig
+    from gaitgen.control.shaping import cpg_targets
+    from gaitgen.control.timeline import EpisodeConfig
 
     robot = load()
     genome = Genome.of(load_gait("frontal"), kind)
@@ -141,7 +141,7 @@ def test_oscillator_selection_needs_two_runs(tmp_path: Path, capsys) -> None:
 
 @pytest.mark.parametrize("name, direction", [("lateral-left", 1.0), ("lateral-right", -1.0)])
 def test_lateral_gaits_load_and_random_genes_rarely_fall(robot, name: str, direction: float) -> None:
-    from gaitgen.sim.timeline import EpisodeConfig
+    from gaitgen.control.timeline import EpisodeConfig
     from gaitgen.sim.evaluate import Evaluator
 
     gait = load_gait(name, robot)

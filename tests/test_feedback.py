@@ -7,12 +7,12 @@ import numpy as np
 import pytest
 
 from gaitgen.gaits import Genome, load_gait
-from gaitgen.sim.closed_loop import feedback_keys
+from gaitgen.sensing.state import state_keys
 from gaitgen.sim.engine import closed_loop, run_per_step
-from gaitgen.sim.feedback import GaitFeedback
-from gaitgen.sim.sensors import fsr_key, inertial_key
+from gaitgen.control.feedback import GaitFeedback
+from gaitgen.sensing.keys import fsr_key, inertial_key
 from gaitgen.sim.task import Task
-from gaitgen.sim.timeline import EpisodeConfig
+from gaitgen.control.timeline import EpisodeConfig
 
 TICK_CHUNKS = EpisodeConfig(episode_s=1.5, settle_s=0.5, chunk_s=0.01)
 
@@ -30,7 +30,7 @@ def _params(genome: Genome, population: int, **fixed: float) -> dict[str, np.nda
 def test_the_batched_closed_loop_equals_the_per_step_reference(robot, gait):
     genome = Genome.of(gait, "limit-cycle")
     params = _params(genome, 3)
-    task, ids, keys = Task.for_gait(robot, gait), robot.joint_ids(gait.joints), feedback_keys(robot)
+    task, ids, keys = Task.for_gait(robot, gait), robot.joint_ids(gait.joints), state_keys(robot)
     batched = closed_loop(robot, ids, genome.build(params), TICK_CHUNKS, task, GaitFeedback(gait, params, robot, keys),
                           workers=2)
     stepped = run_per_step(robot, ids, genome.build(params), TICK_CHUNKS, task, GaitFeedback(gait, params, robot, keys))
@@ -49,7 +49,7 @@ def test_checking_ten_ticks_at_once_stores_what_checking_each_tick_does(robot, g
 
     genome = Genome.of(gait, "limit-cycle")
     params = _params(genome, 6)
-    task, ids, keys = Task.for_gait(robot, gait), robot.joint_ids(gait.joints), feedback_keys(robot)
+    task, ids, keys = Task.for_gait(robot, gait), robot.joint_ids(gait.joints), state_keys(robot)
     config = EpisodeConfig(episode_s=2.5, settle_s=0.5)
 
     def run():
@@ -68,7 +68,7 @@ def test_checking_ten_ticks_at_once_stores_what_checking_each_tick_does(robot, g
 
 def test_a_reflex_follows_its_sensor_and_its_gain(robot, gait):
     genome = Genome.of(gait, "limit-cycle")
-    keys = feedback_keys(robot)
+    keys = state_keys(robot)
     gyro = keys.index(inertial_key("GyroscopeY"))
     cpg = genome.build(_params(genome, 2))
     values = np.zeros((2, len(keys)))
@@ -88,7 +88,7 @@ def test_a_reflex_follows_its_sensor_and_its_gain(robot, gait):
 
 def test_a_heel_strike_pulls_the_phase_only_with_a_gain(robot, gait):
     genome = Genome.of(gait, "limit-cycle")
-    keys = feedback_keys(robot)
+    keys = state_keys(robot)
     left, right = keys.index(fsr_key("LFoot", "TotalWeight")), keys.index(fsr_key("RFoot", "TotalWeight"))
     cpg = genome.build(_params(genome, 2))
     values = np.zeros((2, len(keys)))

@@ -13,6 +13,8 @@ LAYERS = [
     {"errors", "storage", "plotting", "options", "progress", "cpg"},
     {"robots"},
     {"gaits"},
+    {"sensing"},
+    {"control"},
     {"sim"},
     {"results"},
     {"evolve"},

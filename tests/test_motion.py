@@ -12,7 +12,7 @@ import pytest
 from gaitgen.cli import main
 from gaitgen.errors import UsageError
 from gaitgen.sim.engine import Engine
-from gaitgen.sim.timeline import EpisodeConfig
+from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.sim.task import Task
 from gaitgen.playback.export import gait_motion
 from gaitgen.playback.motion import Motion, format_motion, motion_commands, parse_motion, read_motion, write_motion

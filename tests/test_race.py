@@ -10,7 +10,7 @@ import pytest
 
 from gaitgen.cli import main
 from gaitgen.sim.engine import Engine
-from gaitgen.sim.timeline import EpisodeConfig
+from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.sim.task import Task
 from gaitgen.playback.motion import motion_commands, read_motion
 from gaitgen.playback.race import load_lane, race
@@ -147,7 +147,7 @@ def test_a_lateral_lane_scores_as_its_replay(robot, tmp_path):
     """Lanes score with their gait's own Task (heading weight included), as `replay` does."""
     from gaitgen.gaits import Genome, load_gait
     from gaitgen.results import result_data, write_result
-    from gaitgen.sim.timeline import EpisodeConfig
+    from gaitgen.control.timeline import EpisodeConfig
 
     gait = load_gait("lateral-left", robot)
     genome = Genome.of(gait, "limit-cycle")

@@ -15,11 +15,11 @@ from gaitgen.cli import main
 from gaitgen.gaits import Genome, load_gait
 from gaitgen.playback.replay import replay
 from gaitgen.results import read_result
-from gaitgen.sim.closed_loop import feedback_keys
+from gaitgen.sensing.state import state_keys
 from gaitgen.sim.engine import closed_loop
-from gaitgen.sim.feedback import GaitFeedback
+from gaitgen.control.feedback import GaitFeedback
 from gaitgen.sim.task import Task
-from gaitgen.sim.timeline import EpisodeConfig
+from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.sim.worlds import Box, BumpField, ClosedGait, Push, Ranges, World, draw, push_step, simulate
 
 WALK = Path(__file__).parent / "data" / "frontal-walk.json"
@@ -88,7 +88,7 @@ def test_a_closed_loop_gait_runs_in_worlds_and_its_nominal_one_is_the_closed_loo
 
     def make(rows: np.ndarray):
         params = genome.decode(np.full((len(rows), genome.size), 0.5))
-        return genome.build(params), GaitFeedback(gait, params, robot, feedback_keys(robot))
+        return genome.build(params), GaitFeedback(gait, params, robot, state_keys(robot))
 
     cpg, reflex = make(np.array([0]))
     plain = closed_loop(robot, joints, cpg, config, task, reflex)

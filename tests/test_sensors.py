@@ -6,8 +6,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from gaitgen.sim.posture import tilt
-from gaitgen.sim.sensors import SensorNoise, Sensors, SensorStream, fsr_key, inertial_key, joint_key
+from gaitgen.sensing.posture import tilt
+from gaitgen.sensing.stream import SensorNoise, SensorStream
+from gaitgen.sensing.sensors import Sensors
+from gaitgen.sensing.keys import fsr_key, inertial_key, joint_key
 
 
 @pytest.fixture(scope="module")

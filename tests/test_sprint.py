@@ -14,9 +14,9 @@ from gaitgen.cli import main
 from gaitgen.errors import UsageError
 from gaitgen.gaits import Genome, load_gait, parse_gait
 from gaitgen.robots import load
-from gaitgen.sim.commands import command_chunks, cpg_targets, open_loop_commands
+from gaitgen.control.shaping import command_chunks, cpg_targets, open_loop_commands
 from gaitgen.sim.evaluate import Evaluator
-from gaitgen.sim.timeline import EpisodeConfig
+from gaitgen.control.timeline import EpisodeConfig
 
 SPRINT_TOML = (Path(__file__).resolve().parents[1] / "src" / "gaitgen" / "gaits" / "frontal-sprint.toml").read_text()
 TABLE = "[sprint]\ntau_factors = [1.5, 1.0]\nsegments = 3\n"

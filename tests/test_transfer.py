@@ -17,7 +17,7 @@ pb = pytest.importorskip("pybullet")  # the [pybullet] extra
 
 from gaitgen.cli import main  # noqa: E402
 from gaitgen.playback.transfer import PyBulletRobot  # noqa: E402
-from gaitgen.sim.posture import fallen  # noqa: E402
+from gaitgen.sensing.posture import fallen
 
 WALK = Path(__file__).parent / "data" / "frontal-walk.json"
 
@@ -102,11 +102,11 @@ def test_transfer_bad_input_is_one_line_and_exit_2(argv, words, capsys) -> None:
 
 
 def test_standing_robot_reads_the_same_sensors_in_both_engines(robot) -> None:
-    """PyBullet's sensors under ALMemory's names, against MuJoCo's (`sim.sensors`) on the standing robot."""
+    """PyBullet's sensors under ALMemory's names, against MuJoCo's (`sensing.keys`) on the standing robot."""
     from gaitgen.playback.bullet_sensors import BulletSensors
     from gaitgen.playback.transfer import standing
     from gaitgen.robots.model import STAND_KEY
-    from gaitgen.sim.sensors import Sensors
+    from gaitgen.sensing.sensors import Sensors
 
     model = robot.model
     data = mujoco.MjData(model)

@@ -71,7 +71,7 @@ def engine(robot: RobotModel, batch: int = 32, seconds: float = 10.0, rounds: in
     from gaitgen.sim.engine import Engine
     from gaitgen.sim.state import initial_states
     from gaitgen.sim.task import Task
-    from gaitgen.sim.timeline import EpisodeConfig
+    from gaitgen.control.timeline import EpisodeConfig
 
     config = EpisodeConfig(episode_s=seconds)
     ticks = config.ticks(robot)
@@ -125,10 +125,10 @@ def closed_loop(robot: RobotModel, batch: int = 32, seconds: float = 10.0, round
     two alternate round after round; the figure is the median of the per-round ratios.
     """
     from gaitgen.gaits import Genome, load_gait
-    from gaitgen.sim.commands import command_chunks
+    from gaitgen.control.shaping import command_chunks
     from gaitgen.sim.engine import Engine, closed_loop as run_closed
     from gaitgen.sim.task import Task
-    from gaitgen.sim.timeline import EpisodeConfig
+    from gaitgen.control.timeline import EpisodeConfig
 
     gait = load_gait("frontal", robot)
     genome, task, ids = Genome.of(gait, "limit-cycle"), Task.for_gait(robot, gait), robot.joint_ids(gait.joints)
@@ -158,7 +158,7 @@ def peak_memory_mb(robot: RobotModel, population: int, seconds: float) -> float:
 
     from gaitgen.gaits import load_gait
     from gaitgen.sim.evaluate import Evaluator
-    from gaitgen.sim.timeline import EpisodeConfig
+    from gaitgen.control.timeline import EpisodeConfig
 
     gait = load_gait("frontal", robot)
     evaluator = Evaluator(robot, gait, "limit-cycle", EpisodeConfig(episode_s=seconds), workers=2)

@@ -23,9 +23,9 @@ from gaitgen.cpg.base import Oscillator
 from gaitgen.errors import UsageError
 from gaitgen.gaits import Gait, Genome, offsets, parse_gait
 from gaitgen.robots import RobotModel, load
-from gaitgen.sim.commands import open_loop_commands
+from gaitgen.control.shaping import open_loop_commands
 from gaitgen.sim.task import Task
-from gaitgen.sim.timeline import EpisodeConfig
+from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.storage import atomic_write
 
 RESULT_FORMAT = 1

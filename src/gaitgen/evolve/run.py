@@ -39,7 +39,7 @@ from gaitgen.results import result_data, write_result
 from gaitgen.robots import load
 from gaitgen.sim.evaluate import gait_worlds
 from gaitgen.sim.state import Start
-from gaitgen.sim.timeline import EpisodeConfig
+from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.sim.worlds import World
 from gaitgen.storage import atomic_write
 

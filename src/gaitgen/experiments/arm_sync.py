@@ -76,10 +76,10 @@ def run(args: argparse.Namespace, out_dir: Path) -> dict[str, Any]:
 
 
 def _simulate(robot, args: argparse.Namespace) -> ArmRun:
-    from gaitgen.sim.commands import open_loop_commands
+    from gaitgen.control.shaping import open_loop_commands
     from gaitgen.sim.engine import Engine
     from gaitgen.sim.task import Task
-    from gaitgen.sim.timeline import EpisodeConfig
+    from gaitgen.control.timeline import EpisodeConfig
 
     spec = NetworkSpec(JOINTS, (Connection(*JOINTS),))
     signs = np.array([[1.0], [-1.0]])  # in phase, anti-phase

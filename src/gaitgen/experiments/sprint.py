@@ -2,7 +2,7 @@
 
 The schedule holds tau x --start (of each gait's own tau) for --hold seconds, then multiplies it
 by --factor at each of --steps changes (the --contrast lane from --contrast-start). It is an `EpisodeConfig` with those `tau_factors`, run by
-the same code as evolution, validation, replay and deploy (`sim.commands.scheduled`:
+the same code as evolution, validation, replay and deploy (`control.shaping.scheduled`:
 `set_params(tau=...)` on the running oscillator, no restart; `Evaluator`: open or closed loop).
 Two robots walk it, each on its own tau:
 
@@ -35,7 +35,7 @@ from gaitgen.options import number, positive, within
 
 if TYPE_CHECKING:
     from gaitgen.results import Result
-    from gaitgen.sim.timeline import EpisodeConfig
+    from gaitgen.control.timeline import EpisodeConfig
 
 HELD_S = 5.0
 SPEED_WINDOW_S = 1.0
@@ -80,7 +80,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace, out_dir: Path) -> dict[str, Any]:
     from gaitgen.results import read_result
     from gaitgen.robots import load
-    from gaitgen.sim.timeline import EpisodeConfig
+    from gaitgen.control.timeline import EpisodeConfig
 
     robot = load()
     dt = robot.biped.physics.control_period
@@ -145,7 +145,7 @@ def _over_results(reports: list[dict[str, Any]]) -> dict[str, Any]:
 
 def _walk(robot, name: str, result: Result, config: EpisodeConfig) -> Lane:
     """The result's gait on the schedule, through the evaluation engine (as a replay runs it)."""
-    from gaitgen.sim.commands import cpg_targets
+    from gaitgen.control.shaping import cpg_targets
     from gaitgen.sim.evaluate import Evaluator
 
     evaluator = Evaluator(robot, result.gait, result.oscillator, config, workers=1)

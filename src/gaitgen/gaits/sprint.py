@@ -5,7 +5,7 @@
     segments = 3               # ... in 3 equal held segments of every episode after the settle
 
 The factors step geometrically (1.5, 1.22, 1.0: the frequency rises by the same ratio at each
-change). What the factors mean in time is `gaitgen.sim.timeline.EpisodeConfig.tau_factors`; the
+change). What the factors mean in time is `gaitgen.control.timeline.EpisodeConfig.tau_factors`; the
 schema (`gaits.schema`) checks the types and bounds, this the rest.
 """
 

@@ -1,15 +1,15 @@
-"""The Nao's sensors in PyBullet, under the ALMemory names and in the units of `gaitgen.sim.sensors`.
+"""The Nao's sensors in PyBullet, under the ALMemory names and in the units of `gaitgen.sensing.keys`.
 
     sensors = BulletSensors(world)   # world: a `transfer.PyBulletRobot`
-    values = sensors.read()          # (keys,) now, in `sim.closed_loop.feedback_keys` order
+    values = sensors.read()          # (keys,) now, in `sensing.state.state_keys` order
 
-so a closed-loop gait's feedback (`sim.feedback.GaitFeedback`) reads PyBullet exactly as it
+so a closed-loop gait's feedback (`control.feedback.GaitFeedback`) reads PyBullet exactly as it
 reads MuJoCo in evaluation:
 - joint positions: the hinges' angles (rad);
 - FSRs: per sole quadrant, the normal forces of the foot's floor contacts whose point lies inside
   that quadrant's touch site (its box in the foot frame, taken from the MuJoCo model: the volume
   MuJoCo's touch sensor sums over), in kg (/ g); TotalWeight their sum;
-- InertialSensor AngleX/Y/Z: roll, pitch, yaw of the torso link frame (`sim.sensors.torso_angles`);
+- InertialSensor AngleX/Y/Z: roll, pitch, yaw of the torso link frame (`sensing.keys.torso_angles`);
   GyroscopeX/Y/Z: the torso's angular velocity in the torso frame (rad/s), as MuJoCo's free
   joint (and its gyro site) gives it.
 """
@@ -19,8 +19,8 @@ from __future__ import annotations
 import numpy as np
 
 from gaitgen.playback.transfer import PyBulletRobot, pb
-from gaitgen.sim.closed_loop import feedback_keys
-from gaitgen.sim.sensors import torso_angles
+from gaitgen.sensing.state import state_keys
+from gaitgen.sensing.sensors import torso_angles
 
 
 def _rotation(xyzw) -> np.ndarray:
@@ -31,7 +31,7 @@ class BulletSensors:
     def __init__(self, world: PyBulletRobot) -> None:
         robot, model, cid = world.robot, world.robot.model, world.client
         self.world = world
-        self.keys = feedback_keys(robot)
+        self.keys = state_keys(robot)
         self.gravity = float(-model.opt.gravity[2])
         links = {pb.getJointInfo(world.body, i, physicsClientId=cid)[12].decode(): i
                  for i in range(pb.getNumJoints(world.body, physicsClientId=cid))}

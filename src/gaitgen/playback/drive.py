@@ -29,12 +29,12 @@ from gaitgen.playback.schedule import Segment, drive_commands
 from gaitgen.playback.steer import KNOBS, MORPH_S, POSTURE_S, STOP, Block, Driver, SpeedMap
 from gaitgen.results import Result
 from gaitgen.robots import RobotModel
-from gaitgen.sim.commands import command_chunks
+from gaitgen.control.shaping import command_chunks
 from gaitgen.sim.engine import Engine
-from gaitgen.sim.posture import heading_track
-from gaitgen.sim.sensors import inertial_key
+from gaitgen.sensing.posture import heading_track
+from gaitgen.sensing.keys import inertial_key
 from gaitgen.sim.task import Task
-from gaitgen.sim.timeline import EpisodeConfig
+from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.sim.trajectories import Trajectories
 
 SPEED_SCALES = np.linspace(0.2, 1.0, 8)

@@ -22,8 +22,8 @@ import numpy as np
 
 from gaitgen.errors import UsageError
 from gaitgen.robots import RobotModel
-from gaitgen.sim.commands import CommandShaper
-from gaitgen.sim.timeline import EpisodeConfig
+from gaitgen.control.shaping import CommandShaper
+from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.storage import atomic_write
 
 HEADER = "#WEBOTS_MOTION,V1.0"

@@ -31,7 +31,7 @@ from gaitgen.robots.scene import Lanes, lanes_scene
 from gaitgen.sim.engine import new_trajectories
 from gaitgen.sim.runner import OpenLoop, RolloutPhysics, run_chunks, split
 from gaitgen.sim.task import Metrics, Task
-from gaitgen.sim.timeline import EpisodeConfig
+from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.sim.trajectories import Recorder, Trajectories
 
 

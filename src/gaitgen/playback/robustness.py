@@ -32,8 +32,8 @@ import numpy as np
 from gaitgen.plotting import pyplot, save_png
 from gaitgen.results import Result
 from gaitgen.robots import load
-from gaitgen.sim.closed_loop import feedback_keys
-from gaitgen.sim.feedback import GaitFeedback
+from gaitgen.sensing.state import state_keys
+from gaitgen.control.feedback import GaitFeedback
 from gaitgen.sim.trials import trial_worlds
 from gaitgen.sim.worlds import BumpField, ClosedGait, Push, World, simulate
 from gaitgen.storage import atomic_write
@@ -122,7 +122,7 @@ def run_cases(result: Result, cases: list[Case], seconds: float, workers: int = 
     if result.gait.closed_loop:
         def make(rows: np.ndarray):
             params = result.genome.decode(np.tile(result.genes, (len(rows), 1)))
-            return result.genome.build(params), GaitFeedback(result.gait, params, robot, feedback_keys(robot))
+            return result.genome.build(params), GaitFeedback(result.gait, params, robot, state_keys(robot))
 
         traj = simulate(robot, worlds, config, task, loop=ClosedGait(result.joint_ids(robot), make), workers=workers)
     else:

@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 
 from gaitgen.robots import RobotModel
-from gaitgen.sim.posture import fallen, tilt
+from gaitgen.sensing.posture import fallen, tilt
 
 
 @dataclass(frozen=True)

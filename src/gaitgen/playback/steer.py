@@ -46,7 +46,7 @@ from gaitgen.errors import UsageError
 from gaitgen.options import inward
 from gaitgen.results import Result
 from gaitgen.robots import RobotModel
-from gaitgen.sim.commands import CommandShaper
+from gaitgen.control.shaping import CommandShaper
 
 STOP = "stop"
 MORPH_S = 1.0  # s: a switch

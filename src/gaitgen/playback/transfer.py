@@ -3,7 +3,7 @@
 The robot is the same table (`gaitgen.robots.urdf`), the commands are exactly the ones MuJoCo's
 evaluation sends (`Result.commands`, open loop, one per 10 ms tick, two 5 ms physics steps
 each), and the run is scored by the same `Task` through a `Trajectories`. A closed-loop gait
-runs its own feedback code (`robot.live.LiveGait`: `sim.feedback.GaitFeedback` and the CPG's
+runs its own feedback code (`robot.live.LiveGait`: `control.feedback.GaitFeedback` and the CPG's
 input) on PyBullet's sensors under ALMemory's names (`bullet_sensors`), read every tick from the
 state the previous tick ended in, as evaluation reads MuJoCo's. The servo is MuJoCo's, written
 as torque control:
@@ -37,7 +37,7 @@ from gaitgen.robots import RobotModel, load
 from gaitgen.robots.urdf import urdf
 from gaitgen.robots.servo import servo_force_limit
 from gaitgen.sim.task import Metrics
-from gaitgen.sim.timeline import EpisodeConfig
+from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.sim.trajectories import MAX_JOINT_SPEED, Trajectories
 
 

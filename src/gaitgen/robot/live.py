@@ -5,7 +5,7 @@ ALMemory and `playback.transfer` against PyBullet's sensors.
     command = gait.command(k, readings)           # (nu,) servo command of tick k
 
 The CPG on the episode's tau schedule through `CommandShaper`, and for a closed-loop gait first
-the simulation's own feedback code (`sim.feedback.GaitFeedback`) on the tick's readings, in the
+the simulation's own feedback code (`control.feedback.GaitFeedback`) on the tick's readings, in the
 order of `sim.closed_loop.ClosedLoop.next`: feedback (the contact pull as the CPG's input s and
 the reflexes' command offsets), the CPG's step with that s (none before the first command), the
 shaped command. An open-loop gait ignores the readings: its commands are `Result.commands`'.
@@ -17,9 +17,9 @@ import numpy as np
 
 from gaitgen.results import Result
 from gaitgen.robots import RobotModel
-from gaitgen.sim.commands import CommandShaper, scheduled
-from gaitgen.sim.feedback import GaitFeedback
-from gaitgen.sim.timeline import EpisodeConfig
+from gaitgen.control.shaping import CommandShaper, scheduled
+from gaitgen.control.feedback import GaitFeedback
+from gaitgen.control.timeline import EpisodeConfig
 
 
 class LiveGait:

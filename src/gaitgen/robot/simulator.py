@@ -17,7 +17,7 @@ What ALMotion asks for becomes, per motor:
   measured figure: an unpowered Nao joint is held by its gearbox; with the powered servo's
   0.03 N m the limp crouch of `rest` tips over here, with 0.2 it stays, and a limp arm still
   falls under gravity).
-Sensor values (gaitgen.sim.sensors, ALMemory's keys) and the fall flag are read after each tick.
+Sensor values (gaitgen.sensing.keys, ALMemory's keys) and the fall flag are read after each tick.
 All state is behind `lock`; callers (the qi services) hold it for each call.
 """
 
@@ -34,8 +34,8 @@ import numpy as np
 
 from gaitgen.robots import RobotModel
 from gaitgen.robots.model import STAND_KEY
-from gaitgen.sim.posture import fallen, heading
-from gaitgen.sim.sensors import Sensors
+from gaitgen.sensing.posture import fallen, heading
+from gaitgen.sensing.sensors import Sensors
 
 LATE_S = 0.005  # a tick that starts later than this after its time is late
 RESYNC_S = 0.2  # behind by more than this: drop the lost time instead of racing to catch up

@@ -26,7 +26,7 @@ from gaitgen.gaits import Gait, check_kind, parse_gait
 from gaitgen.robots import ROBOTS, RobotModel, load
 from gaitgen.sim.evaluate import Evaluator
 from gaitgen.sim.task import Metrics
-from gaitgen.sim.timeline import EpisodeConfig
+from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.sim.trials import SIGMA_RAD
 
 # Tasks per cluster CPU by default. Each task pays a fixed cost (its CPG integration steps

@@ -18,11 +18,12 @@ import numpy as np
 
 from gaitgen.cpg.base import Oscillator
 from gaitgen.robots import RobotModel
-from gaitgen.sim.closed_loop import CHECK_TICKS, ClosedLoop, Reflex, StateSensors, touch_model
+from gaitgen.sim.closed_loop import CHECK_TICKS, ClosedLoop, Reflex
+from gaitgen.sensing.state import StateSensors, touch_model
 from gaitgen.sim.runner import OpenLoop, RolloutPhysics, StepPhysics, run_chunks, split
 from gaitgen.sim.state import initial_states
 from gaitgen.sim.task import Task
-from gaitgen.sim.timeline import EpisodeConfig
+from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.sim.trajectories import Recorder, Trajectories
 
 

@@ -18,12 +18,12 @@ import numpy as np
 
 from gaitgen.gaits import Gait, Genome
 from gaitgen.robots import RobotModel
-from gaitgen.sim.commands import command_chunks
-from gaitgen.sim.closed_loop import feedback_keys
+from gaitgen.control.shaping import command_chunks
+from gaitgen.sensing.state import state_keys
 from gaitgen.sim.engine import Engine, closed_loop
-from gaitgen.sim.feedback import GaitFeedback
+from gaitgen.control.feedback import GaitFeedback
 from gaitgen.sim.task import Metrics, Task
-from gaitgen.sim.timeline import EpisodeConfig
+from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.sim.trajectories import Trajectories
 from gaitgen.sim.trials import SIGMA_RAD, trial_worlds
 from gaitgen.sim.worlds import ClosedGait, Ranges, World, draw, simulate
@@ -79,7 +79,7 @@ class Evaluator:
         genes = np.atleast_2d(genes)
         if self.gait.closed_loop:
             params = self.genome.decode(genes)
-            reflex = GaitFeedback(self.gait, params, self.robot, feedback_keys(self.robot))
+            reflex = GaitFeedback(self.gait, params, self.robot, state_keys(self.robot))
             traj = closed_loop(self.robot, self.joint_ids, self.genome.build(params), config, self.task, reflex,
                                self.engine.workers, keep_qpos)
             self.steps_simulated += traj.steps_simulated
@@ -121,7 +121,7 @@ class Evaluator:
         if self.gait.closed_loop:
             def make(rows: np.ndarray):
                 params = self.genome.decode(genes[rows // k])
-                return self.genome.build(params), GaitFeedback(self.gait, params, self.robot, feedback_keys(self.robot))
+                return self.genome.build(params), GaitFeedback(self.gait, params, self.robot, state_keys(self.robot))
 
             traj = simulate(self.robot, rows_worlds, config, self.task, loop=ClosedGait(self.joint_ids, make),
                             workers=self.engine.workers)

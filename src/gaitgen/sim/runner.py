@@ -20,7 +20,7 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
-from gaitgen.sim.state import FULL
+from gaitgen.sensing.state import FULL
 
 
 class Physics(Protocol):

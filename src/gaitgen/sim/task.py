@@ -12,7 +12,7 @@ import mujoco
 import numpy as np
 
 from gaitgen.robots import RobotModel
-from gaitgen.sim.posture import fallen, heading_track
+from gaitgen.sensing.posture import fallen, heading_track
 
 FAILED_FITNESS = -1.0  # below any robot that merely fell (those score about 0 or more)
 METRICS = (

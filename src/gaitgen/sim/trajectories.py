@@ -15,7 +15,7 @@ import mujoco
 import numpy as np
 
 from gaitgen.robots import RobotModel
-from gaitgen.sim.state import StateLayout
+from gaitgen.sensing.state import StateLayout
 from gaitgen.sim.task import Task
 
 MAX_JOINT_SPEED = 200.0  # rad/s: beyond this the physics has blown up, whatever the integrator says

@@ -34,12 +34,13 @@ import numpy as np
 
 from gaitgen.robots import RobotModel
 from gaitgen.robots.biped import FLOOR_CONTACT
-from gaitgen.sim.closed_loop import CHECK_TICKS, ClosedLoop, StateSensors, touch_model
+from gaitgen.sim.closed_loop import CHECK_TICKS, ClosedLoop
+from gaitgen.sensing.state import StateSensors, touch_model
 from gaitgen.sim.engine import new_trajectories
 from gaitgen.sim.runner import OpenLoop, RolloutPhysics, run_chunks
 from gaitgen.sim.state import Start, initial_states
 from gaitgen.sim.task import Task
-from gaitgen.sim.timeline import EpisodeConfig
+from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.sim.trajectories import Recorder, Trajectories
 
 

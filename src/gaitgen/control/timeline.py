@@ -21,7 +21,7 @@ class EpisodeConfig:
 
     `tau_factors`: the CPG's tau is its gene times factor k in segment k of len(tau_factors)
     equal segments of the episode after the settle (the settle runs at the first factor); ()
-    keeps tau constant. It is the one schedule every path applies (`sim.commands.scheduled`):
+    keeps tau constant. It is the one schedule every path applies (`control.shaping.scheduled`):
     evaluation, validation, replay, a deploy's plan and the sprint experiment.
     """
 

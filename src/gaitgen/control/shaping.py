@@ -11,7 +11,7 @@ import numpy as np
 from gaitgen.cpg import trajectory
 from gaitgen.cpg.base import Oscillator
 from gaitgen.robots import RobotModel
-from gaitgen.sim.timeline import EpisodeConfig, blend_weight
+from gaitgen.control.timeline import EpisodeConfig, blend_weight
 
 
 class TauScheduled:

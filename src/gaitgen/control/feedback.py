@@ -19,7 +19,7 @@ import numpy as np
 
 from gaitgen.gaits import Gait
 from gaitgen.robots import RobotModel
-from gaitgen.sim.sensors import fsr_key, inertial_key
+from gaitgen.sensing.keys import fsr_key, inertial_key
 
 
 class GaitFeedback:

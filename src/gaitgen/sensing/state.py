@@ -1,0 +1,105 @@
+"""Readings from full-physics states: what the batched closed loop feeds its controllers.
+
+The batch model computes only the sole touch sensors (`touch_model`); joint angles, torso angles
+and the gyroscope are read off the state itself (the accelerometer, which needs another dynamics
+pass, is not read here). `state_keys(robot)` is the order `StateSensors.read` fills.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from gaitgen.robots import RobotModel
+from gaitgen.sensing.keys import FSR_CELLS, fsr_key, inertial_key, joint_key
+from gaitgen.sensing.sensors import torso_angles
+
+FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS
+
+
+@dataclass(frozen=True)
+class StateLayout:
+    """Slices of a full-physics state vector (..., nstate) for one model."""
+
+    nq: int
+    nv: int
+
+    @classmethod
+    def of(cls, model: mujoco.MjModel) -> StateLayout:
+        return cls(model.nq, model.nv)
+
+    def time(self, states: np.ndarray) -> np.ndarray:
+        return states[..., 0]
+
+    def qpos(self, states: np.ndarray) -> np.ndarray:
+        return states[..., 1 : 1 + self.nq]
+
+    def qvel(self, states: np.ndarray) -> np.ndarray:
+        return states[..., 1 + self.nq : 1 + self.nq + self.nv]
+
+
+def state_of(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+    state = np.empty(mujoco.mj_stateSize(model, FULL))
+    mujoco.mj_getState(model, data, state, FULL)
+    return state
+
+
+def state_keys(robot: RobotModel) -> tuple[str, ...]:
+    """The ALMemory keys a closed loop reads, in the order of `StateSensors.read`."""
+    keys = [joint_key(j.name) for j in robot.biped.hinges]
+    for side, foot in zip(("LFoot", "RFoot"), robot.biped.feet):
+        keys += [fsr_key(side, FSR_CELLS[name[-2:]]) for name, _, _ in foot.fsr] + [fsr_key(side, "TotalWeight")]
+    keys += [inertial_key(f"Angle{a}") for a in "XYZ"] + [inertial_key(f"Gyroscope{a}") for a in "XYZ"]
+    return tuple(keys)
+
+
+def touch_model(robot: RobotModel) -> mujoco.MjModel:
+    """The robot's physics with only the sole touch sensors on (the rest is read from the state)."""
+    spec = robot.spec.copy()
+    for sensor in list(spec.sensors):
+        if sensor.type != mujoco.mjtSensor.mjSENS_TOUCH:
+            spec.delete(sensor)
+    return spec.compile()
+
+
+class StateSensors:
+    """`state_keys` values from full-physics states and the touch sensors of a given model."""
+
+    def __init__(self, robot: RobotModel, model: mujoco.MjModel) -> None:
+        self.keys = state_keys(robot)
+        self.index = {key: k for k, key in enumerate(self.keys)}
+        self.layout = StateLayout.of(model)
+        self._q = np.array([model.joint(j.name).qposadr[0] for j in robot.biped.hinges])
+        self._touch = [np.array([model.sensor(name).adr[0] for name, _, _ in foot.fsr]) for foot in robot.biped.feet]
+        self._gravity = float(-model.opt.gravity[2])
+
+    def read(self, states: np.ndarray, sensordata: np.ndarray) -> np.ndarray:
+        """(rows, nstate) states and (rows, nsensordata) readings -> (rows, keys), filled in place
+        (a closed loop reads every tick: one array, no concatenation)."""
+        qpos, qvel = self.layout.qpos(states), self.layout.qvel(states)
+        out = np.empty((states.shape[0], len(self.keys)))
+        col = self._q.size
+        out[:, :col] = qpos[:, self._q]
+        for cells in self._touch:
+            kg = np.maximum(sensordata[:, cells], 0.0) / self._gravity
+            out[:, col : col + cells.size] = kg
+            out[:, col + cells.size] = kg.sum(axis=1)
+            col += cells.size + 1
+        out[:, col : col + 3] = torso_angles(qpos[:, 3:7].T).T
+        out[:, col + 3 :] = qvel[:, 3:6]  # a free joint's angular velocity is in the body frame
+        return out
+
+    def at_rest(self, models: list[mujoco.MjModel], state: np.ndarray) -> np.ndarray:
+        """Each row's readings of its reset state (rows, nstate) in its own model (one a row, the same
+        object for rows that share one): what a closed loop reads before its first tick."""
+        out, seen = np.empty((state.shape[0], len(self.keys))), {}
+        for row, model in enumerate(models):
+            if id(model) not in seen:
+                data = mujoco.MjData(model)
+                mujoco.mj_setState(model, data, state[row], FULL)
+                mujoco.mj_forward(model, data)
+                seen[id(model)] = self.read(state[row : row + 1], data.sensordata[None])[0]
+            out[row] = seen[id(model)]
+        return out
