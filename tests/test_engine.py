@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from gaitgen.gaits import Genome, load_gait
-from gaitgen.control.shaping import open_loop_commands
+from gaitgen.control.gait import GaitController, open_loop_commands
 from gaitgen.sim.engine import Engine, run_per_step
 from gaitgen.sim.trajectories import Trajectories
 from gaitgen.control.timeline import EpisodeConfig
@@ -36,7 +36,7 @@ def test_per_step_path_equals_batched_path(robot, frontal):
     batched_cmd = open_loop_commands(robot, ids, genome.cpg(genes), SHORT)
     with Engine(robot, 2) as engine:
         batched = engine.simulate(batched_cmd, SHORT, task)
-    stepped = run_per_step(robot, ids, genome.cpg(genes), SHORT, task)
+    stepped = run_per_step(robot, GaitController(robot, ids, genome.cpg(genes), SHORT), SHORT, task)
     assert np.array_equal(batched.fall_step, stepped.fall_step)
     assert np.array_equal(np.isnan(batched.torso), np.isnan(stepped.torso))
     assert np.array_equal(np.nan_to_num(batched.torso), np.nan_to_num(stepped.torso))

@@ -10,6 +10,7 @@ from gaitgen.gaits import Genome, load_gait
 from gaitgen.sensing.state import state_keys
 from gaitgen.sim.engine import closed_loop, run_per_step
 from gaitgen.control.feedback import GaitFeedback
+from gaitgen.control.gait import GaitController
 from gaitgen.sensing.keys import fsr_key, inertial_key
 from gaitgen.sim.task import Task
 from gaitgen.control.timeline import EpisodeConfig
@@ -22,6 +23,13 @@ def gait(robot):
     return load_gait("frontal-feedback", robot)
 
 
+def _gait(robot, gait, genome: Genome, params: dict[str, np.ndarray], config) -> GaitController:
+    """The gait's controller of these parameters, its reflexes reading every key the closed loop reads."""
+    keys = state_keys(robot)
+    return GaitController(robot, robot.joint_ids(gait.joints), genome.build(params), config,
+                          GaitFeedback(gait, params, robot, keys), keys)
+
+
 def _params(genome: Genome, population: int, **fixed: float) -> dict[str, np.ndarray]:
     params = genome.decode(np.random.default_rng(5).random((population, genome.size)))
     return {**params, **{name: np.full(population, value) for name, value in fixed.items()}}
@@ -31,16 +39,15 @@ def test_the_batched_closed_loop_equals_the_per_step_reference(robot, gait):
     genome = Genome.of(gait, "limit-cycle")
     params = _params(genome, 3)
     task, ids, keys = Task.for_gait(robot, gait), robot.joint_ids(gait.joints), state_keys(robot)
-    batched = closed_loop(robot, ids, genome.build(params), TICK_CHUNKS, task, GaitFeedback(gait, params, robot, keys),
-                          workers=2)
-    stepped = run_per_step(robot, ids, genome.build(params), TICK_CHUNKS, task, GaitFeedback(gait, params, robot, keys))
+    batched = closed_loop(robot, _gait(robot, gait, genome, params, TICK_CHUNKS), TICK_CHUNKS, task, workers=2)
+    stepped = run_per_step(robot, _gait(robot, gait, genome, params, TICK_CHUNKS), TICK_CHUNKS, task)
     assert np.array_equal(batched.fall_step, stepped.fall_step)
     assert np.array_equal(np.nan_to_num(batched.torso), np.nan_to_num(stepped.torso))
     one = {name: value[:1] for name, value in params.items()}  # one candidate runs stepped: the same numbers
-    alone = closed_loop(robot, ids, genome.build(one), TICK_CHUNKS, task, GaitFeedback(gait, one, robot, keys))
+    alone = closed_loop(robot, _gait(robot, gait, genome, one, TICK_CHUNKS), TICK_CHUNKS, task)
     assert np.array_equal(np.nan_to_num(alone.torso[0]), np.nan_to_num(batched.torso[0]))
     # and the feedback matters: without it the same CPGs walk otherwise
-    plain = closed_loop(robot, ids, genome.build(params), TICK_CHUNKS, task, None, workers=2)
+    plain = closed_loop(robot, GaitController(robot, ids, genome.build(params), TICK_CHUNKS), TICK_CHUNKS, task, workers=2)
     assert not np.array_equal(np.nan_to_num(plain.torso), np.nan_to_num(batched.torso))
 
 
@@ -53,8 +60,7 @@ def test_checking_ten_ticks_at_once_stores_what_checking_each_tick_does(robot, g
     config = EpisodeConfig(episode_s=2.5, settle_s=0.5)
 
     def run():
-        return closed_loop(robot, ids, genome.build(params), config, task, GaitFeedback(gait, params, robot, keys),
-                           workers=2)
+        return closed_loop(robot, _gait(robot, gait, genome, params, config), config, task, workers=2)
 
     gathered = run()
     monkeypatch.setattr(engine, "CHECK_TICKS", 1)

@@ -17,10 +17,10 @@ from gaitgen.playback.replay import replay
 from gaitgen.results import read_result
 from gaitgen.sensing.state import state_keys
 from gaitgen.sim.engine import closed_loop
-from gaitgen.control.feedback import GaitFeedback
+from gaitgen.control.gait import gait_controller
 from gaitgen.sim.task import Task
 from gaitgen.control.timeline import EpisodeConfig
-from gaitgen.sim.worlds import Box, BumpField, ClosedGait, Push, Ranges, World, draw, push_step, simulate
+from gaitgen.sim.worlds import Box, BumpField, Push, Ranges, World, draw, push_step, simulate
 
 WALK = Path(__file__).parent / "data" / "frontal-walk.json"
 SECONDS = 3.0
@@ -87,21 +87,19 @@ def test_a_closed_loop_gait_runs_in_worlds_and_its_nominal_one_is_the_closed_loo
     joints = robot.joint_ids(gait.joints)
 
     def make(rows: np.ndarray):
-        params = genome.decode(np.full((len(rows), genome.size), 0.5))
-        return genome.build(params), GaitFeedback(gait, params, robot, state_keys(robot))
+        return gait_controller(robot, gait, genome, np.full((len(rows), genome.size), 0.5), config)
 
-    cpg, reflex = make(np.array([0]))
-    plain = closed_loop(robot, joints, cpg, config, task, reflex)
+    plain = closed_loop(robot, make(np.array([0])), config, task)
     worlds = [World(), World(push=Push(0.5, 1.0, np.pi / 2), delay_ticks=1), World(bumps=(Box(0.1, 0.05, 0.02, 0.02, 0.01),))]
-    traj = simulate(robot, worlds, config, task, loop=ClosedGait(joints, make), workers=2)
+    traj = simulate(robot, worlds, config, task, controllers=make, workers=2)
     assert np.array_equal(traj.torso[0], plain.torso[0], equal_nan=True)
     for row in (1, 2):
         assert not np.array_equal(traj.torso[row], plain.torso[0], equal_nan=True)
     # pushes at other times and other masses run in one batch: each row as it runs alone
     mixed = [World(push=Push(0.3, 1.0, 0.0)), World(mass_scale=1.1, push=Push(0.6, 1.5, np.pi)), World(slope_deg=2.0)]
-    together = simulate(robot, mixed, config, task, loop=ClosedGait(joints, make), workers=2)
+    together = simulate(robot, mixed, config, task, controllers=make, workers=2)
     for row, world in enumerate(mixed):
-        alone = simulate(robot, [world], config, task, loop=ClosedGait(joints, make), workers=1)
+        alone = simulate(robot, [world], config, task, controllers=make, workers=1)
         assert np.array_equal(together.torso[row], alone.torso[0], equal_nan=True)
         assert together.fall_step[row] == alone.fall_step[0]
 

@@ -14,7 +14,8 @@ from gaitgen.cli import main
 from gaitgen.errors import UsageError
 from gaitgen.gaits import Genome, load_gait, parse_gait
 from gaitgen.robots import load
-from gaitgen.control.shaping import command_chunks, cpg_targets, open_loop_commands
+from gaitgen.control.gait import GaitController, command_chunks, open_loop_commands
+from gaitgen.control.shaping import cpg_targets
 from gaitgen.sim.evaluate import Evaluator
 from gaitgen.control.timeline import EpisodeConfig
 
@@ -73,16 +74,14 @@ def test_the_schedule_is_set_params_on_the_running_oscillator_in_every_path(robo
         osc.set_params(tau=tau * factors[tick])
         osc.step(dt)
     assert np.array_equal(cpg_targets(genome.cpg(genes), config, robot)[0], np.array(manual))
-    # the closed loop's source (no reflex, no readings) sends the open loop's commands, bit for bit
-    from gaitgen.sim.closed_loop import ClosedLoop
-
+    # its controller tick by tick (as a closed loop calls it) sends the chunked open loop's commands, bit for bit
     ids = robot.joint_ids(gait.joints)
-    loop = ClosedLoop(robot, ids, genome.cpg(genes), config, None, None, None, None)
-    closed = np.concatenate([loop.next(np.arange(1), None) for _ in range(config.ticks(robot))], axis=1)
-    assert loop.next(np.arange(1), None) is None
+    controller = GaitController(robot, ids, genome.cpg(genes), config)
+    closed = np.stack([controller(tick, None) for tick in range(config.ticks(robot))], axis=1)
     assert np.array_equal(closed, open_loop_commands(robot, ids, genome.cpg(genes), config))
     # a continued episode (validation's resume) integrates the ticks it skips on the same schedule
-    tail = np.concatenate(list(command_chunks(robot, ids, genome.cpg(genes), config, start_tick=100)), axis=1)
+    later = GaitController(robot, ids, genome.cpg(genes), config)
+    tail = np.concatenate(list(command_chunks(robot, later, config, start_tick=100)), axis=1)
     assert np.array_equal(tail, closed[:, 100:])
 
 

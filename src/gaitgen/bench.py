@@ -125,7 +125,7 @@ def closed_loop(robot: RobotModel, batch: int = 32, seconds: float = 10.0, round
     two alternate round after round; the figure is the median of the per-round ratios.
     """
     from gaitgen.gaits import Genome, load_gait
-    from gaitgen.control.shaping import command_chunks
+    from gaitgen.control.gait import GaitController, command_chunks
     from gaitgen.sim.engine import Engine, closed_loop as run_closed
     from gaitgen.sim.task import Task
     from gaitgen.control.timeline import EpisodeConfig
@@ -144,8 +144,10 @@ def closed_loop(robot: RobotModel, batch: int = 32, seconds: float = 10.0, round
     with Engine(robot, 2) as engine:
         for _ in range(rounds):
             open_rates.append(steps_per_s(lambda: engine.simulate(
-                command_chunks(robot, ids, genome.cpg(genes), config), config, task, population=batch)))
-            closed_rates.append(steps_per_s(lambda: run_closed(robot, ids, genome.cpg(genes), config, task, workers=2)))
+                command_chunks(robot, GaitController(robot, ids, genome.cpg(genes), config), config), config, task,
+                population=batch)))
+            closed_rates.append(steps_per_s(lambda: run_closed(robot, GaitController(robot, ids, genome.cpg(genes), config),
+                                                               config, task, workers=2)))
             done()
     ratios = np.array(closed_rates) / np.array(open_rates)
     return {"closed_loop_steps_per_s": float(np.median(closed_rates)), "open_loop_steps_per_s": float(np.median(open_rates)),

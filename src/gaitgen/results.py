@@ -23,7 +23,7 @@ from gaitgen.cpg.base import Oscillator
 from gaitgen.errors import UsageError
 from gaitgen.gaits import Gait, Genome, offsets, parse_gait
 from gaitgen.robots import RobotModel, load
-from gaitgen.control.shaping import open_loop_commands
+from gaitgen.control.gait import GaitController, command_chunks, gait_controller
 from gaitgen.sim.task import Task
 from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.storage import atomic_write
@@ -72,13 +72,19 @@ class Result:
     def joint_ids(self, robot: RobotModel) -> np.ndarray:
         return robot.joint_ids(self.gait.joints)
 
+    def controller(self, robot: RobotModel, config: EpisodeConfig, rows: int = 1) -> GaitController:
+        """This result's gait as a `Controller` of `rows` robots on the timeline `config` (its tau
+        schedule unless `config` has its own): what every path that runs a result drives."""
+        return gait_controller(robot, self.gait, self.genome, np.tile(self.genes, (rows, 1)), config.for_gait(self.gait))
+
     def commands(self, robot: RobotModel, config: EpisodeConfig) -> np.ndarray:
         """Servo commands (ticks, nu) of this open-loop gait, shaped exactly as in evaluation (the gait's tau
         schedule unless `config` has its own)."""
         if self.gait.closed_loop:
             raise UsageError(f"result file {self.path}: gait {self.gait.name} has feedback, so its commands depend "
                              "on the sensors and cannot be computed ahead (replay it instead)")
-        return open_loop_commands(robot, self.joint_ids(robot), self.cpg(), config.for_gait(self.gait))[0]
+        config = config.for_gait(self.gait)
+        return np.concatenate(list(command_chunks(robot, self.controller(robot, config), config)), axis=1)[0]
 
 
 def result_data(*, gait: Gait, genome: Genome, genes: np.ndarray, run: dict[str, Any], generation: int,

@@ -1,10 +1,9 @@
-"""How CPG output becomes servo commands, tick by tick; every path (batch, per step, race,
-replay, export) sends the numbers `CommandShaper` makes, from a CPG whose tau follows the
-episode's schedule (`scheduled`, `EpisodeConfig.tau_factors`)."""
+"""How CPG output becomes servo commands, tick by tick: every controller sends the numbers
+`CommandShaper` makes, from a CPG whose tau follows the episode's schedule (`scheduled`,
+`EpisodeConfig.tau_factors`)."""
 
 from __future__ import annotations
 
-from collections.abc import Iterator
 
 import numpy as np
 
@@ -103,32 +102,3 @@ class CommandShaper:
             wanted = wanted + weight * offset
         self.previous = self.robot.limit_targets(wanted, self.previous)
         return self.previous
-
-
-def command_chunks(robot: RobotModel, joint_ids: np.ndarray, cpg: Oscillator, config: EpisodeConfig,
-                   start_tick: int = 0) -> Iterator[np.ndarray]:
-    """Servo commands chunk by chunk from `start_tick`, (population, chunk ticks, nu) each, made when asked.
-
-    The runner asks for chunk k + 1 while the physics of chunk k runs on its threads, so the
-    CPG integration (one numpy call a tick) costs no wall time of its own. Ticks before
-    `start_tick` are integrated and shaped but not yielded (a continued episode).
-    """
-    ticks = config.ticks(robot)
-    per_chunk = config.chunk_steps(robot) // robot.control_substeps
-    dt = robot.biped.physics.control_period
-    shaper = CommandShaper(robot, joint_ids, cpg.shape[0], config.settle_s)
-    cpg = scheduled(cpg, config, robot)
-    for tick in range(start_tick):
-        shaper(tick, cpg.targets())
-        cpg.step(dt)
-    for t0 in range(start_tick, ticks, per_chunk):
-        targets = trajectory(cpg, min(per_chunk, ticks - t0), dt)
-        commands = np.empty((targets.shape[0], targets.shape[1], robot.model.nu))
-        for k in range(targets.shape[1]):
-            commands[:, k] = shaper(t0 + k, targets[:, k])
-        yield commands
-
-
-def open_loop_commands(robot: RobotModel, joint_ids: np.ndarray, cpg: Oscillator, config: EpisodeConfig) -> np.ndarray:
-    """Servo commands of every candidate for every tick, (population, ticks, nu)."""
-    return np.concatenate(list(command_chunks(robot, joint_ids, cpg, config)), axis=1)

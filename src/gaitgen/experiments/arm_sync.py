@@ -76,7 +76,7 @@ def run(args: argparse.Namespace, out_dir: Path) -> dict[str, Any]:
 
 
 def _simulate(robot, args: argparse.Namespace) -> ArmRun:
-    from gaitgen.control.shaping import open_loop_commands
+    from gaitgen.control.gait import open_loop_commands
     from gaitgen.sim.engine import Engine
     from gaitgen.sim.task import Task
     from gaitgen.control.timeline import EpisodeConfig

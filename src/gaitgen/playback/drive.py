@@ -29,7 +29,7 @@ from gaitgen.playback.schedule import Segment, drive_commands
 from gaitgen.playback.steer import KNOBS, MORPH_S, POSTURE_S, STOP, Block, Driver, SpeedMap
 from gaitgen.results import Result
 from gaitgen.robots import RobotModel
-from gaitgen.control.shaping import command_chunks
+from gaitgen.control.gait import GaitController, command_chunks
 from gaitgen.sim.engine import Engine
 from gaitgen.sensing.posture import heading_track
 from gaitgen.sensing.keys import inertial_key
@@ -145,7 +145,7 @@ def speed_maps(robot: RobotModel, names: list[str], commands: Mapping[str, Resul
         sets = [driver.params(name, float(k), knob) for knob in KNOBS for k in SPEED_SCALES]
         cpg = LimitCycle([p.tau for p in sets], [p.amplitude**2 for p in sets], [p.offset for p in sets],
                          a=[p.a for p in sets], b=[p.b for p in sets], alpha=block.alpha, phase=block.phase)
-        streams.append(command_chunks(robot, driver.joint_ids, cpg, config))
+        streams.append(command_chunks(robot, GaitController(robot, driver.joint_ids, cpg, config), config))
     population = len(names) * len(KNOBS) * len(SPEED_SCALES)
     with Engine(robot, MAP_WORKERS) as engine:
         traj = engine.simulate((np.concatenate(c) for c in zip(*streams)), config, Task.of(robot), population=population)

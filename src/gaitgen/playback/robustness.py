@@ -32,10 +32,8 @@ import numpy as np
 from gaitgen.plotting import pyplot, save_png
 from gaitgen.results import Result
 from gaitgen.robots import load
-from gaitgen.sensing.state import state_keys
-from gaitgen.control.feedback import GaitFeedback
 from gaitgen.sim.trials import trial_worlds
-from gaitgen.sim.worlds import BumpField, ClosedGait, Push, World, simulate
+from gaitgen.sim.worlds import BumpField, Push, World, simulate
 from gaitgen.storage import atomic_write
 
 PUSH_NS = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0)
@@ -120,11 +118,8 @@ def run_cases(result: Result, cases: list[Case], seconds: float, workers: int = 
     config, task = result.episode(seconds), result.task(robot)
     worlds = [case.world for case in cases]
     if result.gait.closed_loop:
-        def make(rows: np.ndarray):
-            params = result.genome.decode(np.tile(result.genes, (len(rows), 1)))
-            return result.genome.build(params), GaitFeedback(result.gait, params, robot, state_keys(robot))
-
-        traj = simulate(robot, worlds, config, task, loop=ClosedGait(result.joint_ids(robot), make), workers=workers)
+        traj = simulate(robot, worlds, config, task, workers=workers,
+                        controllers=lambda rows: result.controller(robot, config, len(rows)))
     else:
         traj = simulate(robot, worlds, config, task, commands=result.commands(robot, config), workers=workers)
     metrics = task.score(traj)

@@ -3,7 +3,7 @@
 The robot is the same table (`gaitgen.robots.urdf`), the commands are exactly the ones MuJoCo's
 evaluation sends (`Result.commands`, open loop, one per 10 ms tick, two 5 ms physics steps
 each), and the run is scored by the same `Task` through a `Trajectories`. A closed-loop gait
-runs its own feedback code (`robot.live.LiveGait`: `control.feedback.GaitFeedback` and the CPG's
+runs its controller (`Result.controller`: `control.feedback.GaitFeedback` and the CPG's
 input) on PyBullet's sensors under ALMemory's names (`bullet_sensors`), read every tick from the
 state the previous tick ended in, as evaluation reads MuJoCo's. The servo is MuJoCo's, written
 as torque control:
@@ -38,6 +38,7 @@ from gaitgen.robots.urdf import urdf
 from gaitgen.robots.servo import servo_force_limit
 from gaitgen.sim.task import Metrics
 from gaitgen.control.timeline import EpisodeConfig
+from gaitgen.sensing.state import columns
 from gaitgen.sim.trajectories import MAX_JOINT_SPEED, Trajectories
 
 
@@ -213,16 +214,15 @@ def standing(robot: RobotModel, seconds: float = SETTLE_S) -> PyBulletRobot:
 
 def _command_source(result: Result, robot: RobotModel, config: EpisodeConfig,
                     world: PyBulletRobot):
-    """Tick k -> its command: an open-loop gait's precomputed ones, a closed loop's from PyBullet's sensors now."""
-    if not result.gait.closed_loop:
-        commands = result.commands(robot, config)
-        return lambda k: commands[k]
+    """Tick k -> its command: the result's controller on PyBullet's sensors now (an open-loop gait reads none)."""
     from gaitgen.playback.bullet_sensors import BulletSensors
-    from gaitgen.robot.live import LiveGait
 
+    controller = result.controller(robot, config)
+    if not controller.keys:
+        return lambda k: controller(k, None)[0]
     sensors = BulletSensors(world)
-    gait = LiveGait(result, robot, config, sensors.keys)
-    return lambda k: gait.command(k, sensors.read())
+    wanted = columns(sensors.keys, controller.keys)
+    return lambda k: controller(k, sensors.read()[None, wanted])[0]
 
 
 def run_pybullet(result: Result, seconds: float) -> tuple[Metrics, Trajectories]:

@@ -103,3 +103,12 @@ class StateSensors:
                 seen[id(model)] = self.read(state[row : row + 1], data.sensordata[None])[0]
             out[row] = seen[id(model)]
         return out
+
+
+def columns(have: tuple[str, ...], wanted: tuple[str, ...]) -> np.ndarray:
+    """Where each wanted key is among the keys read (a controller's readings out of a reader's)."""
+    index = {key: k for k, key in enumerate(have)}
+    missing = [key for key in wanted if key not in index]
+    if missing:
+        raise ValueError(f"these readings are not read here: {', '.join(missing)}")
+    return np.array([index[key] for key in wanted], dtype=int)

@@ -6,7 +6,7 @@ chunks of about a second through the one chunk loop (`runner.run_chunks`), and c
 that fell (or whose physics failed) are dropped at each chunk's end.
 
 Closed loops (`closed_loop`, batched; `run_per_step`, the Python reference) advance one control
-tick at a time, the CPG and the reflexes reading that tick's sensors (`sim/closed_loop.py`).
+tick at a time, a `control.Controller` reading that tick's sensors (`sim/closed_loop.py`).
 On an open-loop gait the reference gives exactly the batched open-loop numbers (a test).
 """
 
@@ -16,9 +16,9 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from gaitgen.cpg.base import Oscillator
 from gaitgen.robots import RobotModel
-from gaitgen.sim.closed_loop import CHECK_TICKS, ClosedLoop, Reflex
+from gaitgen.control.base import Controller
+from gaitgen.sim.closed_loop import CHECK_TICKS, ClosedLoop
 from gaitgen.sensing.state import StateSensors, touch_model
 from gaitgen.sim.runner import OpenLoop, RolloutPhysics, StepPhysics, run_chunks, split
 from gaitgen.sim.state import initial_states
@@ -89,42 +89,40 @@ def _continue_from(result: Trajectories, earlier: Trajectories) -> int:
     return c0
 
 
-def run_per_step(robot: RobotModel, joint_ids: np.ndarray, cpg: Oscillator, config: EpisodeConfig, task: Task,
-                 reflex: Reflex | None = None, keep_qpos: bool = False) -> Trajectories:
-    """The reference loop: one MjData a candidate stepped in Python, the CPG and the reflex reading
-    the sensors every tick. The solver starts cold every `config.chunk_s`, as each rollout chunk
-    does: with no reflex and the default chunks it gives the open-loop engine's numbers, with
+def run_per_step(robot: RobotModel, controller: Controller, config: EpisodeConfig, task: Task,
+                 keep_qpos: bool = False) -> Trajectories:
+    """The reference loop: one MjData a row stepped in Python, the controller reading the sensors
+    every tick. The solver starts cold every `config.chunk_s`, as each rollout chunk does: with an
+    open-loop controller and the default chunks it gives the open-loop engine's numbers, with
     one-tick chunks those of `closed_loop`."""
-    population = cpg.shape[0]
-    state = initial_states(robot, population)
+    state = initial_states(robot, controller.rows)
     physics = StepPhysics(robot.model, state, config.chunk_steps(robot))
-    return _close_the_loop(robot, joint_ids, cpg, config, task, reflex, keep_qpos, physics, robot.model, state)
+    return _close_the_loop(robot, controller, config, task, keep_qpos, physics, robot.model, state)
 
 
-def closed_loop(robot: RobotModel, joint_ids: np.ndarray, cpg: Oscillator, config: EpisodeConfig, task: Task,
-                reflex: Reflex | None = None, workers: int = 1, keep_qpos: bool = False) -> Trajectories:
-    """The batched closed loop: the whole population one control tick at a time on rollout threads.
+def closed_loop(robot: RobotModel, controller: Controller, config: EpisodeConfig, task: Task, workers: int = 1,
+                keep_qpos: bool = False) -> Trajectories:
+    """The batched closed loop: the controller's rows one control tick at a time on rollout threads.
 
-    One candidate (a validation, a replay) is stepped in Python instead, its solver started cold
-    every tick as rollout's is: the same numbers (a test), without a thread hand-over and a rollout
-    call a tick."""
-    population = cpg.shape[0]
+    One row (a validation, a replay) is stepped in Python instead, its solver started cold every
+    tick as rollout's is: the same numbers (a test), without a thread hand-over and a rollout call
+    a tick."""
     model = touch_model(robot)
-    state = initial_states(robot, population)
-    if population == 1:
+    state = initial_states(robot, controller.rows)
+    if controller.rows == 1:
         physics = StepPhysics(model, state, robot.control_substeps)
-        return _close_the_loop(robot, joint_ids, cpg, config, task, reflex, keep_qpos, physics, model, state)
+        return _close_the_loop(robot, controller, config, task, keep_qpos, physics, model, state)
     physics = RolloutPhysics(model, workers, sensors=True, per_thread=True)
     try:
-        return _close_the_loop(robot, joint_ids, cpg, config, task, reflex, keep_qpos, physics, model, state)
+        return _close_the_loop(robot, controller, config, task, keep_qpos, physics, model, state)
     finally:
         physics.close()
 
 
-def _close_the_loop(robot, joint_ids, cpg, config, task, reflex, keep_qpos, physics, model, state) -> Trajectories:
+def _close_the_loop(robot, controller, config, task, keep_qpos, physics, model, state) -> Trajectories:
     sensors = StateSensors(robot, model)
     first = sensors.at_rest([model] * state.shape[0], state)
-    source = ClosedLoop(robot, joint_ids, cpg, config, sensors, physics.touch, reflex, first)
+    source = ClosedLoop(robot, controller, config, sensors, physics.touch, first)
     result = new_trajectories(robot, state.shape[0], config, keep_qpos)
     result.steps_simulated = run_chunks(physics, state, source, Recorder(robot, task, result, CHECK_TICKS),
                                         robot.control_substeps)

@@ -18,15 +18,13 @@ import numpy as np
 
 from gaitgen.gaits import Gait, Genome
 from gaitgen.robots import RobotModel
-from gaitgen.control.shaping import command_chunks
-from gaitgen.sensing.state import state_keys
+from gaitgen.control.gait import GaitController, command_chunks, gait_controller
 from gaitgen.sim.engine import Engine, closed_loop
-from gaitgen.control.feedback import GaitFeedback
 from gaitgen.sim.task import Metrics, Task
 from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.sim.trajectories import Trajectories
 from gaitgen.sim.trials import SIGMA_RAD, trial_worlds
-from gaitgen.sim.worlds import ClosedGait, Ranges, World, draw, simulate
+from gaitgen.sim.worlds import Ranges, World, draw, simulate
 
 
 def world_ranges(gait: Gait, episode_s: float) -> Ranges:
@@ -71,17 +69,19 @@ class Evaluator:
         """The timeline an episode runs on: the evaluator's, or the one given, on the gait's tau schedule."""
         return self.config if config is None else config.for_gait(self.gait)
 
+    def controller(self, genes: np.ndarray, config: EpisodeConfig) -> GaitController:
+        """The controller of candidates (rows, n) on `config`: the one place genes become CPGs and reflexes."""
+        return gait_controller(self.robot, self.gait, self.genome, genes, config)
+
     def _command_chunks(self, genes: np.ndarray, config: EpisodeConfig, start_tick: int = 0):
-        return command_chunks(self.robot, self.joint_ids, self.genome.cpg(genes), config, start_tick)
+        return command_chunks(self.robot, self.controller(genes, config), config, start_tick)
 
     def trajectories(self, genes: np.ndarray, config: EpisodeConfig | None = None, keep_qpos: bool = False) -> Trajectories:
         config = self._config(config)
         genes = np.atleast_2d(genes)
         if self.gait.closed_loop:
-            params = self.genome.decode(genes)
-            reflex = GaitFeedback(self.gait, params, self.robot, state_keys(self.robot))
-            traj = closed_loop(self.robot, self.joint_ids, self.genome.build(params), config, self.task, reflex,
-                               self.engine.workers, keep_qpos)
+            traj = closed_loop(self.robot, self.controller(genes, config), config, self.task, self.engine.workers,
+                               keep_qpos)
             self.steps_simulated += traj.steps_simulated
             self._last = (genes, config, traj)
             return traj
@@ -119,12 +119,8 @@ class Evaluator:
         k, population = len(worlds), len(genes)
         rows_worlds = [world for _ in range(population) for world in worlds]
         if self.gait.closed_loop:
-            def make(rows: np.ndarray):
-                params = self.genome.decode(genes[rows // k])
-                return self.genome.build(params), GaitFeedback(self.gait, params, self.robot, state_keys(self.robot))
-
-            traj = simulate(self.robot, rows_worlds, config, self.task, loop=ClosedGait(self.joint_ids, make),
-                            workers=self.engine.workers)
+            traj = simulate(self.robot, rows_worlds, config, self.task, workers=self.engine.workers,
+                            controllers=lambda rows: self.controller(genes[rows // k], config))
         else:
             commands = np.repeat(self.commands(genes, config), k, axis=0)
             traj = simulate(self.robot, rows_worlds, config, self.task, commands=commands, workers=self.engine.workers)

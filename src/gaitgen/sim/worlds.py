@@ -15,7 +15,7 @@ slopes and pushes, and a batch of candidates run in them through the one chunk l
 - **Start**: the stand pose's joint angles perturbed (`sim.state.Start`); **warm start**: the
   solver's warm start kept from step to step (`RolloutPhysics(keep_warm=True)`), not cleared at chunks.
 
-`simulate(robot, worlds, config, task, commands=... | loop=...)`: one episode per world, one
+`simulate(robot, worlds, config, task, commands=... | controllers=...)`: one episode per world, one
 `Trajectories` row each. Worlds are grouped by model structure (bump count) and push tick, a group
 one rollout batch (a list of models where they differ): a world's numbers do not depend on the
 others in the call, and the nominal world gives a plain replay's numbers bit for bit (a test).
@@ -34,6 +34,7 @@ import numpy as np
 
 from gaitgen.robots import RobotModel
 from gaitgen.robots.biped import FLOOR_CONTACT
+from gaitgen.control.base import Controller
 from gaitgen.sim.closed_loop import CHECK_TICKS, ClosedLoop
 from gaitgen.sensing.state import StateSensors, touch_model
 from gaitgen.sim.engine import new_trajectories
@@ -180,15 +181,6 @@ def draw(rng: np.random.Generator, ranges: Ranges, k: int, direction_rad: float 
     return tuple(worlds)
 
 
-@dataclass(frozen=True)
-class ClosedGait:
-    """A closed-loop gait for `simulate`: its joints and, for some rows of the worlds, a fresh CPG and
-    its reflex (the rows say which candidate each world's robot is)."""
-
-    joint_ids: np.ndarray
-    make: Callable[[np.ndarray], tuple[object, object]]
-
-
 class WorldPhysics(RolloutPhysics):
     """Rows that each live in their own world of one model structure: a list of models, the
     pushes applied to the state a chunk starts from, the controls delayed."""
@@ -232,12 +224,15 @@ def push_step(robot: RobotModel, world: World, config: EpisodeConfig) -> int:
 
 
 def simulate(robot: RobotModel, worlds: Sequence[World], config: EpisodeConfig, task: Task,
-             commands: np.ndarray | None = None, loop: ClosedGait | None = None, workers: int = 1,
+             commands: np.ndarray | None = None, controllers: Callable[[np.ndarray], Controller] | None = None,
+             workers: int = 1,
              keep_qpos: bool = False) -> Trajectories:
-    """One episode per world: open-loop `commands` ((ticks, nu) for all, or one row per world) or a
-    closed-loop gait; one `Trajectories` row per world, in order."""
-    if (commands is None) == (loop is None):
-        raise ValueError("give commands (open loop) or loop (closed loop)")
+    """One episode per world: open-loop `commands` ((ticks, nu) for all, or one row per world) or
+    `controllers(rows)`, the controller of the robots in those worlds (rows index `worlds`; they say
+    which candidate each world's robot is); one `Trajectories` row per world, in order."""
+    if (commands is None) == (controllers is None):
+        raise ValueError("give commands (open loop) or controllers (closed loop)")
+    loop = controllers
     if commands is not None:
         commands = np.broadcast_to(commands, (len(worlds), *commands.shape[-2:]))
     models: dict[World, mujoco.MjModel] = {}
@@ -258,7 +253,7 @@ def simulate(robot: RobotModel, worlds: Sequence[World], config: EpisodeConfig, 
             state = initial_states(robot, len(rows), [worlds[r].start for r in rows])
             per_chunk = config.chunk_steps(robot) // robot.control_substeps
             source = (OpenLoop(_chunks(commands[rows], per_chunk, step // robot.control_substeps)) if loop is None
-                      else _closed_source(robot, loop, config, physics, state, np.array(rows)))
+                      else _closed_source(robot, controllers(np.array(rows)), config, physics, state))
             recorder = Recorder(robot, task, part, 1 if loop is None else CHECK_TICKS)
             part.steps_simulated = run_chunks(physics, state, source, recorder, robot.control_substeps)
         finally:
@@ -274,14 +269,12 @@ def _chunks(commands: np.ndarray, per_chunk: int, push_tick: int):
         yield commands[:, t0:t1]
 
 
-def _closed_source(robot: RobotModel, loop: ClosedGait, config: EpisodeConfig, physics: WorldPhysics,
-                   state: np.ndarray, rows: np.ndarray) -> ClosedLoop:
+def _closed_source(robot: RobotModel, controller: Controller, config: EpisodeConfig, physics: WorldPhysics,
+                   state: np.ndarray) -> ClosedLoop:
     """`engine.closed_loop`'s source on this group's physics: each row's first readings those of the
     reset pose in its own world (the FSRs weigh its masses on its slope)."""
     sensors = StateSensors(robot, physics.models[0])
-    cpg, reflex = loop.make(rows)
-    return ClosedLoop(robot, loop.joint_ids, cpg, config, sensors, physics.touch, reflex,
-                      sensors.at_rest(physics.models, state))
+    return ClosedLoop(robot, controller, config, sensors, physics.touch, sensors.at_rest(physics.models, state))
 
 
 def _store(whole: Trajectories, part: Trajectories, rows: np.ndarray) -> None:

@@ -1,0 +1,40 @@
+"""The one controller interface: time and sensor readings in, joint commands out.
+
+Every path that moves a robot drives a `Controller`: the batched simulation (open and closed
+loop, in every world), replay, robustness, drive, the second physics engine (PyBullet), a deploy
+to a Nao over NAOqi, and the coming Gymnasium environment. What differs between them is only where
+the readings come from and where the commands go, as B-Human's walking engine REQUIRES sensor
+representations and PROVIDES joint requests every 10 ms, whatever robot provider runs beneath it.
+
+    controller = result.controller(robot, config)     # or gait_controller(...), Driver(...)
+    readings = ...                                    # (rows, len(controller.keys)), in that order
+    command = controller(tick, readings)              # (rows, nu): every motor of the robot
+    seconds = controller.stop()                       # a soft stop; then keep calling it that long
+
+`keys` names the readings (ALMemory's names, `sensing.keys`); an open-loop controller needs none
+(`keys == ()`), takes `readings=None`, and so its commands can be made ahead of the physics.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+
+
+class Controller(Protocol):
+    rows: int  # robots driven at once (a population, a batch of worlds, one robot)
+    keys: tuple[str, ...]  # the readings each tick needs, in order; () for open loop
+
+    def __call__(self, tick: int, readings: np.ndarray | None) -> np.ndarray:
+        """Tick `tick`'s servo commands (rows, nu) from that tick's readings (rows, len(keys)).
+        Ticks come in order from 0, one call each."""
+        ...
+
+    def stop(self) -> float:
+        """Begin a soft stop (the motion fades to the stand pose, continuously); its length in s."""
+        ...
+
+
+def open_loop(controller: Controller) -> bool:
+    return not controller.keys

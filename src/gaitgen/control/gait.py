@@ -1,0 +1,96 @@
+"""An evolved CPG gait as a `Controller`, and the one place genes become one.
+
+Each tick, in this order (the real robot's and every simulation's): the reflexes read the tick's
+readings (a closed-loop gait's `[feedback]`: the contact pull as the CPG's input s, the balance
+reflexes as command offsets), the CPG steps with that s (not before the first command), and the
+command shaper blends it in from the stand pose, clips it to the joint ranges and slews it. An
+open-loop gait reads nothing, so its commands can be made a chunk ahead of the physics.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import numpy as np
+
+from gaitgen.control.feedback import GaitFeedback
+from gaitgen.control.shaping import CommandShaper, scheduled
+from gaitgen.control.timeline import EpisodeConfig
+from gaitgen.cpg.base import Oscillator
+from gaitgen.gaits import Gait, Genome
+from gaitgen.robots import RobotModel
+from gaitgen.sensing.keys import fsr_key, inertial_key
+
+STOP_S = 1.0  # a soft stop: the swing fades out along the CPG's own path over about this long
+
+
+class GaitController:
+    """A population's CPG gait (rows = the CPG's population), tick by tick."""
+
+    def __init__(self, robot: RobotModel, joint_ids: np.ndarray, cpg: Oscillator, config: EpisodeConfig,
+                 reflex: GaitFeedback | None = None, keys: tuple[str, ...] = ()) -> None:
+        if (reflex is None) != (not keys):
+            raise ValueError("a closed-loop gait names the readings its reflexes take; an open-loop one none")
+        self.robot, self.joint_ids, self.reflex, self.keys = robot, joint_ids, reflex, tuple(keys)
+        self.cpg = scheduled(cpg, config, robot)  # the episode's tau schedule, if any
+        self.rows = cpg.shape[0]
+        self.shaper = CommandShaper(robot, joint_ids, self.rows, config.settle_s)
+        self._dt = robot.biped.physics.control_period
+
+    def __call__(self, tick: int, readings: np.ndarray | None) -> np.ndarray:
+        s, offset = (None, None) if self.reflex is None else self.reflex(readings, self.cpg)
+        if tick > 0:
+            self.cpg.step(self._dt, s)
+        return self.shaper(tick, self.cpg.targets(), offset)
+
+    def stop(self) -> float:
+        """Swings to zero along the CPG's own smooth path (its output does not jump)."""
+        if hasattr(self.cpg, "MIN_ENERGY"):  # the limit cycle: its energy is its swing squared
+            self.cpg.set_params(energy=np.zeros(self.cpg.shape) + self.cpg.MIN_ENERGY)
+        else:
+            self.cpg.set_params(amplitude=0.0)
+        return STOP_S
+
+
+def reading_keys(gait: Gait) -> tuple[str, ...]:
+    """The readings a gait's feedback takes, by ALMemory name; () for an open-loop gait."""
+    keys = [inertial_key(reflex.signal) for reflex in gait.reflexes]
+    if gait.contact is not None:
+        keys += [fsr_key("LFoot", "TotalWeight"), fsr_key("RFoot", "TotalWeight")]
+    return tuple(dict.fromkeys(keys))
+
+
+def gait_controller(robot: RobotModel, gait: Gait, genome: Genome, genes: np.ndarray,
+                    config: EpisodeConfig) -> GaitController:
+    """The controller of unit genes (rows, n) of `gait`: each row's CPG and, for a gait with
+    `[feedback]`, its reflexes built from the same genes."""
+    params = genome.decode(np.atleast_2d(genes))
+    joint_ids = robot.joint_ids(gait.joints)
+    if not gait.closed_loop:
+        return GaitController(robot, joint_ids, genome.build(params), config)
+    keys = reading_keys(gait)
+    return GaitController(robot, joint_ids, genome.build(params), config, GaitFeedback(gait, params, robot, keys), keys)
+
+
+def command_chunks(robot: RobotModel, controller, config: EpisodeConfig, start_tick: int = 0) -> Iterator[np.ndarray]:
+    """An open-loop controller's servo commands chunk by chunk from `start_tick`, (rows, chunk ticks,
+    nu) each, made when asked: the runner asks for chunk k + 1 while the physics of chunk k runs on
+    its threads, so the CPG costs no wall time of its own. Ticks before `start_tick` are run but
+    not yielded (a continued episode)."""
+    if controller.keys:
+        raise ValueError("a closed-loop controller's commands depend on its readings: they cannot be made ahead")
+    ticks = config.ticks(robot)
+    per_chunk = config.chunk_steps(robot) // robot.control_substeps
+    for tick in range(start_tick):
+        controller(tick, None)
+    for t0 in range(start_tick, ticks, per_chunk):
+        commands = np.empty((controller.rows, min(per_chunk, ticks - t0), robot.model.nu))
+        for k in range(commands.shape[1]):
+            commands[:, k] = controller(t0 + k, None)
+        yield commands
+
+
+def open_loop_commands(robot: RobotModel, joint_ids: np.ndarray, cpg: Oscillator, config: EpisodeConfig) -> np.ndarray:
+    """Servo commands of every row of an open-loop CPG for every tick, (rows, ticks, nu)."""
+    controller = GaitController(robot, joint_ids, cpg, config)
+    return np.concatenate(list(command_chunks(robot, controller, config)), axis=1)
