@@ -14,8 +14,9 @@ import pytest
 
 from gaitgen.cli import main
 from gaitgen.cpg import amplitude, mean_period, trajectory
-from gaitgen.playback import steer
-from gaitgen.playback.schedule import Segment, drive_commands, read_schedule
+from gaitgen.control import steer
+from gaitgen.drive.run import blocks
+from gaitgen.drive.schedule import Segment, drive_commands, read_schedule
 from gaitgen.robots import load
 
 ROBOT = load()
@@ -23,7 +24,7 @@ DT = ROBOT.biped.physics.control_period
 
 
 def _raw_targets(plan: dict[int, str], ticks: int) -> tuple[steer.Driver, np.ndarray]:
-    driver = steer.Driver(ROBOT, drive_commands())
+    driver = steer.Driver(ROBOT, blocks(drive_commands()))
     raw = []
     for tick in range(ticks):
         if tick in plan:
@@ -66,7 +67,7 @@ def test_a_switch_keeps_every_raw_cpg_target_continuous(monkeypatch) -> None:
 def test_a_gait_runs_on_its_own_limit_cycle_and_the_driver_sends_what_the_robot_takes() -> None:
     """After the fade-in the union's oscillators of a command swing as its result's own CPG does;
     every servo command vector is in range and within a tick's max-speed step of the last."""
-    driver = steer.Driver(ROBOT, drive_commands())
+    driver = steer.Driver(ROBOT, blocks(drive_commands()))
     assert np.array_equal(driver.step(), ROBOT.stand_ctrl)  # stopped at the start: the stand pose
     driver.command("left")
     raw, sent = [], []
@@ -152,7 +153,7 @@ def test_forward_then_stop_walks_and_then_stands_still(tmp_path: Path, capsys) -
 
 def test_forward_at_a_speed_walks_about_that_fast(capsys) -> None:
     """A speed inside the measured range (cached from the refusal test when it ran first)."""
-    from gaitgen.playback.drive import shipped_speed_maps
+    from gaitgen.drive.run import shipped_speed_maps
 
     low, high = shipped_speed_maps(ROBOT, ["forward"])["forward"].range
     speed = round(low + 0.4 * (high - low), 3)

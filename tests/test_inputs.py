@@ -17,8 +17,8 @@ from gaitgen.cli import build_parser, main
 from gaitgen.cli.support import print_pairs
 from gaitgen.errors import UsageError
 from gaitgen.options import MAX_SECONDS, number
-from gaitgen.playback.schedule import read_schedule
-from gaitgen.playback.steer import SpeedMap
+from gaitgen.drive.schedule import read_schedule
+from gaitgen.control.steer import SpeedMap
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -18,7 +18,7 @@ LAYERS = [
     {"sim"},
     {"results"},
     {"evolve"},
-    {"playback", "robot", "bench"},
+    {"playback", "drive", "robot", "bench"},
     {"report", "experiments"},
     {"cli"},
 ]

@@ -19,14 +19,14 @@ SCHEDULE_HELP = (
 
 
 def _schedule(text: str):
-    from gaitgen.playback.schedule import read_schedule
+    from gaitgen.drive.schedule import read_schedule
 
     return read_schedule(text)
 
 
 def cmd_drive(args: argparse.Namespace) -> None:
-    from gaitgen.playback.drive import drive, segment_rows, shipped_speed_maps
-    from gaitgen.playback.schedule import check_length, default_seconds
+    from gaitgen.drive.run import drive, segment_rows, shipped_speed_maps
+    from gaitgen.drive.schedule import check_length, default_seconds
     from gaitgen.robots import load
 
     segments = args.schedule
@@ -42,12 +42,12 @@ def cmd_drive(args: argparse.Namespace) -> None:
                                "speed_knobs": {name: m.knob for name, m in speeds.items()},
                                "speed_units": {name: m.unit for name, m in speeds.items()}}
     if args.plot is not None:
-        from gaitgen.playback.drive_media import save_plot
+        from gaitgen.drive.media import save_plot
 
         save_plot(run, args.plot)
         summary["plot"] = str(args.plot)
     if args.video is not None:
-        from gaitgen.playback.drive_media import video_frames
+        from gaitgen.drive.media import video_frames
         from gaitgen.playback.render import VIDEO_FPS, save_video
 
         summary["video_frames"] = save_video(video_frames(robot, run), args.video, VIDEO_FPS)

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gaitgen.playback.drive import DriveRun, nominal, sliding
+from gaitgen.drive.run import DriveRun, nominal, sliding
 from gaitgen.playback.render import draw_text, frame_stride, frames
 from gaitgen.plotting import pyplot, save_png
 from gaitgen.robots import RobotModel

@@ -11,7 +11,7 @@
 Commands are the shipped open-loop limit-cycle results of COMMAND_RESULTS (a command whose result is not
 shipped is unknown) and `stop`. Everything that can be checked without simulating is checked
 here (`read_schedule`), so argparse refuses a bad schedule before anything runs; the speed
-ranges need the speed maps and are checked by `gaitgen.playback.drive` before anything is written.
+ranges need the speed maps and are checked by `gaitgen.drive.run` before anything is written.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from pathlib import Path
 
 from gaitgen.errors import UsageError
 from gaitgen.options import MAX_SECONDS, out_of_bounds
-from gaitgen.playback.steer import MORPH_S, POSTURE_S, STOP
+from gaitgen.control.steer import MORPH_S, POSTURE_S, STOP
 from gaitgen.results import Result, read_result, shipped_results
 
 COMMAND_RESULTS = {"forward": "frontal", "left": "lateral-left", "right": "lateral-right",

@@ -25,8 +25,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from gaitgen.cpg import LimitCycle
-from gaitgen.playback.schedule import Segment, drive_commands
-from gaitgen.playback.steer import KNOBS, MORPH_S, POSTURE_S, STOP, Block, Driver, SpeedMap
+from gaitgen.drive.schedule import Segment, drive_commands
+from gaitgen.control.steer import KNOBS, MORPH_S, POSTURE_S, STOP, Block, Driver, SpeedMap
 from gaitgen.results import Result
 from gaitgen.robots import RobotModel
 from gaitgen.control.gait import GaitController, command_chunks
@@ -100,7 +100,13 @@ def schedule_source(robot: RobotModel, segments: tuple[Segment, ...], seconds: f
             speeds[segment.command].scale(segment.speed)  # refuses a speed outside the shipped range
     dt = robot.biped.physics.control_period
     plan = {int(round(s.at / dt)): (s.command, s.speed) for s in segments}
-    return ScheduleSource(robot, Driver(robot, commands or drive_commands(), speeds), plan, seconds)
+    return ScheduleSource(robot, Driver(robot, blocks(commands or drive_commands()), speeds), plan, seconds)
+
+
+def blocks(commands: Mapping[str, Result]) -> dict[str, Block]:
+    """Each command's result as the driver's building block (its CPG read back, `Block.of`)."""
+    return {name: Block.of(result.name, result.gait.joints, result.cpg(), result.settle_s)
+            for name, result in commands.items()}
 
 
 def run_driver(robot: RobotModel, driver: Driver, plan: dict[int, tuple[str, float | None]], seconds: float,
@@ -141,7 +147,8 @@ def speed_maps(robot: RobotModel, names: list[str], commands: Mapping[str, Resul
     config = EpisodeConfig(episode_s=MAP_S, settle_s=max(commands[n].settle_s for n in names))
     streams = []
     for name in names:
-        driver, block = Driver(robot, {name: commands[name]}), Block.of(commands[name])
+        block = blocks({name: commands[name]})[name]
+        driver = Driver(robot, {name: block})
         sets = [driver.params(name, float(k), knob) for knob in KNOBS for k in SPEED_SCALES]
         cpg = LimitCycle([p.tau for p in sets], [p.amplitude**2 for p in sets], [p.offset for p in sets],
                          a=[p.a for p in sets], b=[p.b for p in sets], alpha=block.alpha, phase=block.phase)

@@ -1,9 +1,9 @@
 """Walking on command: one CPG that never restarts, steered between gaits by morphing its parameters.
 
-    driver = Driver(robot, {"forward": read_result("frontal"), "left": read_result("lateral-left")})
+    driver = Driver(robot, {"forward": Block.of(...), "left": Block.of(...)})   # drive.run.blocks(results)
     driver.command("forward")
     for tick in ...:
-        servo = driver.step()          # (nu,), one 10 ms control tick
+        servo = driver(tick, None)     # (1, nu), one 10 ms control tick: a `Controller`
     driver.command("left")             # via the stand pose, outputs continuous
     driver.command("stop")             # every swing gated out, the stand pose
 
@@ -16,8 +16,6 @@ from the others), so once a switch is over the gait runs on its shipped result's
 oscillators it does not use run on hidden (gate 0, offset the stand pose) with their own gait's
 swing and couplings among themselves: their phases stay alive and locked, and a gait fades in as
 target = stand + g (its CPG - stand), g rising 0 -> 1, the settle blend every replay starts with.
-(Hidden oscillators at a small floor swing instead made the fade-in stand + g^2 x swing, and the
-shipped frontal walk fell from that start where it walks from this one.)
 
 A switch morphs every parameter, p(t) = p_from + s(t) (p_to - p_from), s a smoothstep, from the
 values of the tick it comes in (possibly mid-morph): over MORPH_S, except that gates closing wait:
@@ -44,7 +42,7 @@ import numpy as np
 from gaitgen.cpg import LimitCycle
 from gaitgen.errors import UsageError
 from gaitgen.options import inward
-from gaitgen.results import Result
+from gaitgen.cpg.base import Oscillator
 from gaitgen.robots import RobotModel
 from gaitgen.control.shaping import CommandShaper
 
@@ -94,16 +92,15 @@ class Block:
     settle_s: float  # how its episodes faded the CPG in from the stand pose: a start from a standstill does the same
 
     @classmethod
-    def of(cls, result: Result) -> Block:
-        """What `Result.cpg()` builds (`Genome.build`), read back from that oscillator: the one
-        place that turns a result's genes into a network stays `gaits/genes.py`."""
-        cpg = result.cpg()
+    def of(cls, name: str, joints: tuple[str, ...], cpg: Oscillator, settle_s: float) -> Block:
+        """A gait's CPG (population 1, what `Genome.build` made of its genes) read back from the
+        oscillator: the one place that turns genes into a network stays `gaits/genes.py`."""
         if not isinstance(cpg, LimitCycle):
-            raise UsageError(f"result {result.name}: a drive command needs a limit-cycle gait, not {result.oscillator}")
+            raise UsageError(f"result {name}: a drive command needs a limit-cycle gait, not {type(cpg).__name__}")
         x, v = cpg.state()  # on the cycle after construction: x^2 + v^2 = E
         a, b, alpha = cpg.weights()
-        return cls(tuple(result.gait.joints), result.tau, np.sqrt(x[0] ** 2 + v[0] ** 2), cpg.targets()[0] - x[0],
-                   cpg.phases()[0], a[0], b[0], float(alpha[0]), result.settle_s)
+        return cls(tuple(joints), float(np.ravel(cpg.tau)[0]), np.sqrt(x[0] ** 2 + v[0] ** 2), cpg.targets()[0] - x[0],
+                   cpg.phases()[0], a[0], b[0], float(alpha[0]), settle_s)
 
 
 @dataclass(frozen=True)
@@ -134,15 +131,18 @@ class SpeedMap:
 
 
 class Driver:
-    """One robot's CPG on command; `step()` once a control tick gives the servo command vector."""
+    """One robot's CPG on command, a `Controller` (one row, open loop): `command()` switches, each
+    call gives a control tick's servo commands."""
 
-    def __init__(self, robot: RobotModel, commands: Mapping[str, Result],
+    rows, keys = 1, ()
+
+    def __init__(self, robot: RobotModel, commands: Mapping[str, Block],
                  speeds: Mapping[str, SpeedMap] | None = None) -> None:
         if not commands or STOP in commands:
             raise ValueError(f"commands: one or more gaits by name, not {STOP!r}")
         self.robot, self.speeds = robot, dict(speeds or {})
         self.dt = robot.biped.physics.control_period
-        self._blocks = {name: Block.of(result) for name, result in commands.items()}
+        self._blocks = dict(commands)
         joints: list[str] = []
         for block in self._blocks.values():
             joints += [j for j in block.joints if j not in joints]
@@ -249,6 +249,15 @@ class Driver:
     def targets(self) -> np.ndarray:
         """This tick's raw CPG targets of the union's joints, (n,), before clip and slew."""
         return self._now.offset + self._now.gate * self._cpg.targets()[0]
+
+    def __call__(self, tick: int, readings: np.ndarray | None = None) -> np.ndarray:
+        """The servo commands (1, nu) of the next tick (`tick` counts along; the driver keeps its own)."""
+        return self.step()[None]
+
+    def stop(self) -> float:
+        """`stop`: the posture to the stand pose, then the swing out; how long that takes (s)."""
+        self.command(STOP)
+        return POSTURE_S + MORPH_S
 
     def step(self) -> np.ndarray:
         """The servo command vector (nu,) of this tick; then the CPG advances one tick."""
