@@ -16,9 +16,10 @@ LAYERS = [
     {"sensing"},
     {"control"},
     {"sim"},
+    {"engines"},
     {"results"},
     {"evolve"},
-    {"playback", "drive", "robot", "bench"},
+    {"playback", "drive", "checks", "robot", "bench"},
     {"report", "experiments"},
     {"cli"},
 ]

@@ -195,7 +195,7 @@ def test_a_second_robustness_run_into_a_locked_out_is_refused(tmp_path, capsys) 
 
 
 def test_ctrl_c_removes_the_out_a_robustness_run_created(tmp_path, monkeypatch, capsys) -> None:
-    import gaitgen.playback.robustness as suite
+    import gaitgen.checks.robustness as suite
 
     def interrupted(*_args, **_kwargs):
         raise KeyboardInterrupt
@@ -303,7 +303,7 @@ def test_a_run_in_worlds_takes_its_champion_from_held_out_worlds(robot, tmp_path
 
 
 def test_perturbed_starts_are_a_case_group_that_finds_the_knife_edge() -> None:
-    from gaitgen.playback.robustness import START_DRAWS, START_SIGMA_RAD, run_cases, suite
+    from gaitgen.checks.robustness import START_DRAWS, START_SIGMA_RAD, run_cases, suite
     from gaitgen.results import read_result
 
     seconds = 30.0

@@ -16,7 +16,7 @@ from gaitgen.robots.servo import servo_force_limit
 pb = pytest.importorskip("pybullet")  # the [pybullet] extra
 
 from gaitgen.cli import main  # noqa: E402
-from gaitgen.playback.transfer import PyBulletRobot  # noqa: E402
+from gaitgen.engines.pybullet.robot import PyBulletRobot
 from gaitgen.sensing.posture import fallen
 
 WALK = Path(__file__).parent / "data" / "frontal-walk.json"
@@ -103,8 +103,8 @@ def test_transfer_bad_input_is_one_line_and_exit_2(argv, words, capsys) -> None:
 
 def test_standing_robot_reads_the_same_sensors_in_both_engines(robot) -> None:
     """PyBullet's sensors under ALMemory's names, against MuJoCo's (`sensing.keys`) on the standing robot."""
-    from gaitgen.playback.bullet_sensors import BulletSensors
-    from gaitgen.playback.transfer import standing
+    from gaitgen.engines.pybullet.sensors import BulletSensors
+    from gaitgen.engines.pybullet.robot import standing
     from gaitgen.robots.model import STAND_KEY
     from gaitgen.sensing.sensors import Sensors
 
@@ -153,7 +153,9 @@ def test_standing_robot_reads_the_same_sensors_in_both_engines(robot) -> None:
 
 def test_transfer_runs_a_closed_loop_gait_on_pybullets_sensors(robot) -> None:
     from gaitgen.playback.replay import replay
-    from gaitgen.playback.transfer import _command_source, standing
+    from gaitgen.engines.pybullet.robot import standing
+    from gaitgen.engines.pybullet.sensors import BulletSensors
+    from gaitgen.sensing.state import columns
     from gaitgen.results import read_result
 
     result = read_result("frontal-feedback")
@@ -168,11 +170,13 @@ def test_transfer_runs_a_closed_loop_gait_on_pybullets_sensors(robot) -> None:
     # the feedback reads PyBullet: its reflexes move the ankle rolls (no oscillator of their own)
     world = standing(robot)
     try:
-        command_at = _command_source(result, robot, result.episode(1.0), world)
+        controller = result.controller(robot, result.episode(1.0))
+        sensors = BulletSensors(world)
+        wanted = columns(sensors.keys, controller.keys)
         roll = robot.joint_ids(["LAnkleRoll"])[0]
         moved = 0.0
         for k in range(100):
-            command = command_at(k)
+            command = controller(k, sensors.read()[None, wanted])[0]
             moved = max(moved, abs(float(command[roll] - robot.stand_ctrl[roll])))
             for _ in range(robot.control_substeps):
                 world.step(command)

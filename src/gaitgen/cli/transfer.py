@@ -18,7 +18,7 @@ def cmd_transfer(args: argparse.Namespace) -> None:
 
     result = read_result(Path(args.result))  # a bad file is refused before any engine starts
     try:
-        from gaitgen.playback.transfer import transfer
+        from gaitgen.checks.transfer import transfer
     except ImportError as error:
         raise UsageError(f"--engine {args.engine} needs PyBullet ({error}): pip install 'gaitgen[pybullet]'") from None
     summary: dict[str, Any] = {"name": result.name, "gait": result.gait.name, "seconds": args.seconds,

@@ -1,12 +1,7 @@
-"""A result's gait in a second physics engine (PyBullet) beside MuJoCo: the sim-to-sim check.
+"""The Nao in a second physics engine, PyBullet: the same robot table (`gaitgen.robots.urdf`), the
+same servo, the same contacts, so a controller's walk can be checked outside MuJoCo.
 
-The robot is the same table (`gaitgen.robots.urdf`), the commands are exactly the ones MuJoCo's
-evaluation sends (`Result.commands`, open loop, one per 10 ms tick, two 5 ms physics steps
-each), and the run is scored by the same `Task` through a `Trajectories`. A closed-loop gait
-runs its controller (`Result.controller`: `control.feedback.GaitFeedback` and the CPG's
-input) on PyBullet's sensors under ALMemory's names (`bullet_sensors`), read every tick from the
-state the previous tick ended in, as evaluation reads MuJoCo's. The servo is MuJoCo's, written
-as torque control:
+The servo is MuJoCo's, written as torque control:
 
 - tau = clip(kp (command - q), -limit, limit) - damping qdot (limit: `servo_force_limit`), sent before every step
   (PyBullet's torques last one step); the default velocity motors are replaced by motors of
@@ -30,16 +25,13 @@ from __future__ import annotations
 
 import os
 import tempfile
+
 import numpy as np
 
-from gaitgen.results import Result
-from gaitgen.robots import RobotModel, load
-from gaitgen.robots.urdf import urdf
+from gaitgen.robots import RobotModel
 from gaitgen.robots.servo import servo_force_limit
-from gaitgen.sim.task import Metrics
-from gaitgen.control.timeline import EpisodeConfig
-from gaitgen.sensing.state import columns
-from gaitgen.sim.trajectories import MAX_JOINT_SPEED, Trajectories
+from gaitgen.robots.urdf import urdf
+from gaitgen.sim.trajectories import MAX_JOINT_SPEED
 
 
 def _quiet_import():
@@ -66,8 +58,6 @@ pb = _quiet_import()
 SOLVER_ITERATIONS = 400
 SLAVE_ERP = 0.8  # the slaved joint's angle error corrected per step (0: velocities only, it then lags)
 SETTLE_S = 3.0  # hold the stand pose first, as `compile_robot` settles MuJoCo's stand keyframe
-REPORTED = ("speed_mps", "distance_m", "drift_m", "fell", "fall_time_s", "heading_change_rad", "yaw_rate_rps",
-            "failure")
 _FLOOR, _BODY, _LEFT, _RIGHT = 1, 2, 4, 8  # collision group bits
 
 
@@ -210,71 +200,3 @@ def standing(robot: RobotModel, seconds: float = SETTLE_S) -> PyBulletRobot:
     world.reset(robot.stand_qpos)
     world.hold(seconds, robot.stand_ctrl)
     return world
-
-
-def _command_source(result: Result, robot: RobotModel, config: EpisodeConfig,
-                    world: PyBulletRobot):
-    """Tick k -> its command: the result's controller on PyBullet's sensors now (an open-loop gait reads none)."""
-    from gaitgen.playback.bullet_sensors import BulletSensors
-
-    controller = result.controller(robot, config)
-    if not controller.keys:
-        return lambda k: controller(k, None)[0]
-    sensors = BulletSensors(world)
-    wanted = columns(sensors.keys, controller.keys)
-    return lambda k: controller(k, sensors.read()[None, wanted])[0]
-
-
-def run_pybullet(result: Result, seconds: float) -> tuple[Metrics, Trajectories]:
-    """The result's gait in PyBullet (open loop: its commands; closed: its feedback on PyBullet's
-    sensors), scored by the result's Task (one row)."""
-    robot = load()
-    config = result.episode(seconds)
-    ticks, sub = config.ticks(robot), robot.control_substeps
-    task = result.task(robot)
-    traj = Trajectories.empty(robot, 1, ticks * sub, config.settle_ticks(robot) * sub, keep_qpos=False)
-    world = standing(robot)
-    try:
-        command_at = _command_source(result, robot, config, world)
-        traj.start = world.torso()
-        step = 0
-        for tick in range(ticks):
-            command = command_at(tick)
-            for _ in range(sub):
-                servo, qdot = world.step(command)
-                torso = world.torso()
-                traj.torso[0, step] = torso
-                traj.power[0, step] = float(np.abs(servo * qdot).sum())
-                q, qdot_after = world.joints()
-                if not (np.isfinite(torso).all() and np.abs(qdot_after).max() < MAX_JOINT_SPEED):
-                    traj.failure[0] = f"physics diverged at t={(step + 1) * world.dt:.3f} s"
-                    traj.torso[0, step] = np.nan
-                if traj.failure[0] or task.fallen(torso[2], torso[3:7]):
-                    traj.fall_step[0] = step
-                    break
-                step += 1
-            else:
-                continue
-            break
-        traj.steps_simulated = step + 1
-    finally:
-        world.close()
-    return task.score(traj), traj
-
-
-def engine_row(metrics: Metrics) -> dict:
-    """One engine's figures, JSON-ready."""
-    row = metrics.row(0)
-    return {key: row[key] for key in REPORTED}
-
-
-def transfer(result: Result, seconds: float) -> dict:
-    """MuJoCo's replay and PyBullet's run of the same result, side by side."""
-    from gaitgen.playback.replay import replay
-
-    mujoco_metrics, _ = replay(result, seconds)
-    pybullet_metrics, _ = run_pybullet(result, seconds)
-    mj, bullet = engine_row(mujoco_metrics), engine_row(pybullet_metrics)
-    figure = "yaw_rate_rps" if result.gait.turn else "speed_mps"  # what the gait is scored on
-    ratio = bullet[figure] / mj[figure] if mj[figure] != 0 else None
-    return {"mujoco": mj, "pybullet": bullet, "ratio_of": figure, "speed_ratio": ratio}

@@ -1,6 +1,6 @@
 """The Nao's sensors in PyBullet, under the ALMemory names and in the units of `gaitgen.sensing.keys`.
 
-    sensors = BulletSensors(world)   # world: a `transfer.PyBulletRobot`
+    sensors = BulletSensors(world)   # world: a `engines.pybullet.robot.PyBulletRobot`
     values = sensors.read()          # (keys,) now, in `sensing.state.state_keys` order
 
 so a closed-loop gait's feedback (`control.feedback.GaitFeedback`) reads PyBullet exactly as it
@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gaitgen.playback.transfer import PyBulletRobot, pb
+from gaitgen.engines.pybullet.robot import PyBulletRobot, pb
 from gaitgen.sensing.state import state_keys
 from gaitgen.sensing.sensors import torso_angles
 

@@ -1,0 +1,1 @@
+"""Physics engines besides MuJoCo, each driving the one `Controller`."""
