@@ -13,7 +13,7 @@ motor limits, collision primitives, sole boxes). Choices where URDF differs from
   true capsule keeps contacts the same as MuJoCo's rather than a cylinder and two spheres.
 - Welded links (the wrists) are `fixed` joints. The slaved RHipYawPitch stays `revolute`:
   URDF has no joint equality (`<mimic>` is ignored by PyBullet), so the controller drives it
-  to LHipYawPitch's command (`gaitgen.playback.transfer`).
+  to LHipYawPitch's command (`gaitgen.engines.pybullet.robot`).
 - `effort` = the servo force limit (`servo_force_limit`), `velocity` = its max speed. The servo (kp, damping,
   armature, friction loss) is not in the file: it lives in the controller, so no engine
   applies it twice.
