@@ -40,8 +40,8 @@ class NaoqiSim:
         self.url = f"tcp://127.0.0.1:{free_port()}"
         self.proc = subprocess.Popen(gaitgen("naoqi-sim", "--listen", self.url, "--json", *options),
                                      stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV, cwd=ROOT)
-        while True:
-            line = self.proc.stdout.readline()
+        while True:  # with --json, READY is on stderr: the summary is stdout's only line
+            line = self.proc.stderr.readline()
             if not line:
                 raise RuntimeError("naoqi-sim died: " + self.proc.stderr.read())
             if line.startswith("READY"):
@@ -66,7 +66,7 @@ class NaoqiSim:
         self.proc.send_signal(signal.SIGINT)
         out, err = self.proc.communicate(timeout=20)
         assert self.proc.returncode == 0, err
-        return json.loads(out.strip().splitlines()[-1])
+        return json.loads(out)
 
 
 @pytest.fixture(scope="module")
@@ -329,3 +329,106 @@ def test_deploy_drives_a_schedule_with_the_drive_controller(fresh) -> None:
     both = subprocess.run(gaitgen("deploy", "frontal", "--schedule", "0:forward", "--url", nao.url),
                           capture_output=True, text=True, env=ENV, cwd=ROOT, timeout=60)
     assert both.returncode == 2 and "either RESULT.json or --schedule" in both.stderr
+
+
+def test_a_schedule_out_of_range_is_refused_by_the_same_check_before_any_motion(sim) -> None:
+    """`deploy --schedule` runs deploy RESULT's refusal (`plan.check_stream`) on its whole stream before connecting."""
+    before = sim.calls()
+    done = subprocess.run(gaitgen("deploy", "--schedule", "0:left", "--url", sim.url), capture_output=True,
+                          text=True, env=ENV, cwd=ROOT, timeout=120)
+    assert done.returncode == 2 and done.stdout == "", done.stderr
+    assert len(done.stderr.strip().splitlines()) == 1 and "--schedule command left" in done.stderr
+    assert "RHipRoll to 0.428 rad, outside its range [-0.7905, 0.3794]" in done.stderr
+    assert sim.calls() == before  # nothing was sent
+    result = subprocess.run(gaitgen("deploy", "lateral-left", "--url", sim.url), capture_output=True, text=True,
+                            env=ENV, cwd=ROOT, timeout=120)
+    same = lambda err: err.split(": the gait sends ", 1)[1].split(" (first at")[0]  # noqa: E731
+    assert result.returncode == 2 and same(result.stderr) == same(done.stderr)  # one check, one wording
+    dry = subprocess.run(gaitgen("deploy", "--schedule", "0:left", "--dry-run"), capture_output=True, text=True,
+                         env=ENV, cwd=ROOT, timeout=120)
+    assert dry.returncode == 2 and "RHipRoll" in dry.stderr and dry.stdout == ""
+    assert sim.calls() == before
+
+
+def _limp_until_fallen(nao: NaoqiSim) -> None:
+    """Push it over: every motor limp (stiffness 0), then wait for naoqi-sim's fall flag."""
+    nao.motion.setStiffnesses("Body", 0.0)
+    deadline = time.time() + 10
+    while not nao.memory.getData("gaitgen/Fallen") and time.time() < deadline:
+        time.sleep(0.1)
+    assert nao.memory.getData("gaitgen/Fallen") is True
+
+
+def test_deploy_refuses_a_robot_that_is_not_standing(fresh) -> None:
+    """Fallen: one line, exit 2, and no wakeUp (it would stand the robot up by force); only getBodyNames."""
+    nao = fresh
+    _limp_until_fallen(nao)
+    before = nao.calls()
+    done = subprocess.run(gaitgen("deploy", str(WALK), "--url", nao.url), capture_output=True, text=True, env=ENV,
+                          cwd=ROOT, timeout=60)
+    assert done.returncode == 2 and done.stdout == "", done.stderr
+    assert len(done.stderr.strip().splitlines()) == 1 and "is not upright on its feet" in done.stderr
+    assert nao.url in done.stderr and "deg from upright" in done.stderr
+    assert nao.calls()[len(before):] == ["getBodyNames"]
+
+
+def test_posture_fault_reads_tilt_and_feet() -> None:
+    from gaitgen.robot.deploy import posture_fault
+
+    assert posture_fault(0.0, 0.17, 5.3, 5.3) is None  # naoqi-sim's stand pose leans 10 deg
+    assert posture_fault(0.0, -0.01, 5.3, 5.3) is None  # crouched (after rest)
+    assert "deg from upright" in posture_fault(-3.13, 1.29, 2.6, 5.3)  # lying, feet still touching
+    assert "lying, sitting or held up" in posture_fault(0.0, 0.0, 0.3, 5.3)  # upright but held in the air
+
+
+def test_a_fall_during_deploy_ends_it_with_exit_1_and_the_summary(fresh) -> None:
+    nao = fresh
+    deploy = subprocess.Popen(gaitgen("deploy", str(WALK), "--url", nao.url, "--seconds", "30", "--json"),
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV, cwd=ROOT)
+    try:
+        deadline = time.time() + 30
+        while nao.calls().count("setAngles") < 200 and time.time() < deadline:  # 2 s of ticks
+            time.sleep(0.1)
+        nao.motion.setStiffnesses("Body", 0.0)  # a push it cannot take: limp, it falls
+        out, err = deploy.communicate(timeout=30)
+    finally:
+        if deploy.poll() is None:
+            deploy.kill()
+    assert deploy.returncode == 1, (out, err)
+    run = json.loads(out)  # the summary still prints
+    assert run["fell"] is True and run["stopped_by"] == "fall" and run["seconds"] < 10
+    assert len(err.strip().splitlines()) == 1 and "fell" in err
+    assert [c for c in nao.calls() if c in MOTION][-1] == "rest"  # stopped: no gait command after the rest
+
+
+def test_naoqi_sim_json_is_stdout_s_only_line_and_qi_logs_go_to_stderr() -> None:
+    """qi's own log lines (asked for: QI_LOG_LEVEL=info) go to stderr; without QI_LOG_LEVEL there are none."""
+    for env in (dict(ENV, QI_LOG_LEVEL="info"), {k: v for k, v in ENV.items() if k != "QI_LOG_LEVEL"}):
+        url = f"tcp://127.0.0.1:{free_port()}"
+        proc = subprocess.Popen(gaitgen("naoqi-sim", "--listen", url, "--seconds", "4", "--json"),
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, cwd=ROOT)
+        try:
+            lines = []
+            while not (lines and lines[-1].startswith("READY")):
+                lines.append(proc.stderr.readline())
+                assert lines[-1], "naoqi-sim died: " + "".join(lines)
+            session = qi.Session()
+            session.connect(url)
+            assert len(session.service("ALMotion").getBodyNames("Body")) == 22
+            session.close()
+            out, err = proc.communicate(timeout=30)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+        assert proc.returncode == 0, err
+        assert json.loads(out)["ticks"] == 400 and out.count("\n") == 1  # exactly one JSON object
+        logs = "".join(lines) + err
+        assert ("qimessaging" in logs) == (env.get("QI_LOG_LEVEL") == "info"), logs
+
+
+def test_a_port_in_use_is_refused_in_one_full_line(sim) -> None:
+    done = subprocess.run(gaitgen("naoqi-sim", "--listen", sim.url, "--json"), capture_output=True, text=True,
+                          env=ENV, cwd=ROOT, timeout=60)
+    assert done.returncode == 2 and done.stdout == "", done.stderr
+    line = done.stderr.strip()
+    assert len(line.splitlines()) == 1 and line == f"error: cannot listen on {sim.url}: bind: Address already in use"

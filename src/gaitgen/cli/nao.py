@@ -27,10 +27,13 @@ def cmd_naoqi_sim(args: argparse.Namespace) -> None:
 
     check_url(args.listen)
     _need_qi()
+    from gaitgen.robot.qilog import stdout_to_stderr
     from gaitgen.robot.services import serve
     from gaitgen.robots import load
 
-    summary = serve(load(), args.listen, args.seconds, lambda url: print(f"READY {url}", flush=True),
+    stdout_to_stderr()  # libqi's log lines: stderr
+    ready = sys.stderr if args.json else sys.stdout  # --json: the summary is stdout's only line
+    summary = serve(load(), args.listen, args.seconds, lambda url: print(f"READY {url}", file=ready, flush=True),
                     tuple(args.hide_key), args.video)
 
     def human(s: dict[str, Any]) -> None:
@@ -86,7 +89,9 @@ def cmd_deploy(args: argparse.Namespace) -> None:
     from gaitgen.errors import Interrupted
     from gaitgen.robot.deploy import deploy
     from gaitgen.robot.link import RobotLost
+    from gaitgen.robot.qilog import stdout_to_stderr
 
+    stdout_to_stderr()  # libqi's log lines (QI_LOG_LEVEL): stderr
     try:
         summary = deploy(plan, args.url, args.timeout)
     except RobotLost as lost:
@@ -99,20 +104,27 @@ def cmd_deploy(args: argparse.Namespace) -> None:
               f"{s['late_ticks']} late (> 5 ms), worst {s['worst_lateness_ms']:.1f} ms")
 
     emit(summary, args.json, human)
+    if summary["fell"]:  # a deploy that ends in a fall failed, whatever the summary says
+        sys.stdout.flush()
+        print(f"error: the robot fell {summary['seconds']:.2f} s into the run at {summary['url']}; the gait was "
+              f"stopped and the robot rested (crouch, stiffness off)", file=sys.stderr)
+        raise SystemExit(1)
     if summary["stopped_by"] == "signal":
         raise Interrupted("interrupted: the gait was faded out and the robot crouched (rest)")
 
 
 def _schedule_plan(robot, args: argparse.Namespace):
-    """A `gaitgen drive` schedule as deploy's tick source: the same Driver `drive` simulates."""
-    from gaitgen.playback.drive import schedule_source, shipped_speed_maps
-    from gaitgen.playback.schedule import check_length, default_seconds
+    """A `gaitgen drive` schedule as deploy's tick source: the same Driver `drive` simulates, its whole
+    stream checked as a result's plan is (`robot.schedule`)."""
+    from gaitgen.drive.run import shipped_speed_maps
+    from gaitgen.drive.schedule import check_length, default_seconds
+    from gaitgen.robot.schedule import schedule_plan
 
     segments = args.schedule
     seconds = args.seconds if args.seconds is not None else default_seconds(segments)
     check_length(segments, seconds)
     speeds = shipped_speed_maps(robot, list(dict.fromkeys(s.command for s in segments if s.speed is not None)))
-    return schedule_source(robot, segments, seconds, speeds)
+    return schedule_plan(robot, segments, seconds, speeds)
 
 
 def _add_deploy(sub: argparse._SubParsersAction) -> None:

@@ -1,22 +1,25 @@
 """Run a result's gait on whatever answers at a NAOqi URL: a real Nao or naoqi-sim, one code path.
 
-1. Before any motion call: the plan (`plan.make_plan`: every command in range and speed, none
-   clipped; a closed-loop gait's open-loop part); the robot's "Body" has every joint the run
-   commands; ALMemory serves the torso angles the fall check reads and every key a closed-loop
-   gait's feedback reads. A refusal is a UsageError (exit 2) and nothing has been sent to ALMotion
-   but getBodyNames.
+1. Before any motion call: the plan (`plan.check_stream` on the whole stream: every command in
+   range and speed, none clipped; a closed-loop gait's open-loop part; a drive schedule's stream,
+   `robot.schedule`); the robot's "Body" has every joint the run commands; ALMemory serves the
+   torso angles the fall check reads, the feet's FSR totals and every key a closed-loop gait's
+   feedback reads; the robot stands (torso within 20 deg of upright, 40 % of its mass on its feet),
+   since wakeUp would stand a fallen robot up by force. A refusal is a UsageError (exit 2) and
+   nothing has been sent to ALMotion but getBodyNames.
 2. wakeUp, then the plan's first command (the gait's stand pose, all joints) over 2 s by
    angleInterpolation.
 3. The CPG live, tick by tick at 10 ms of wall time (`live.LiveGait`): one ALMemory getListData
    of AngleX/AngleY and, for a closed-loop gait, of the keys its feedback reads, whose readings
-   go through the simulation's own feedback code (`sim.feedback.GaitFeedback`: the contact pull
+   go through the simulation's own feedback code (`control.feedback.GaitFeedback`: the contact pull
    as the CPG's input s, the reflexes' command offsets); `CommandShaper` shapes the command (an
    open-loop gait's are the plan's while nothing stops it); setAngles(the gait's joints and those
    its reflexes move, command, 1.0) without waiting (each command is within one tick's max-speed
    step of the last, so fraction 1.0 reaches it in a tick). A tick whose start is over 5 ms late
    is counted.
 4. Stops: a fall (torso tilt from AngleX/AngleY past the fall rule's 50 deg) -> rest() at once
-   (protective crouch, stiffness off), stopped_by "fall"; SIGINT/SIGTERM -> the CPG's amplitudes
+   (protective crouch, stiffness off: a fade would keep the legs swinging as it falls), stopped_by
+   "fall", fell true (the CLI exits 1 after the summary); SIGINT/SIGTERM -> the CPG's amplitudes
    to zero along its smooth parameter path (99 % gone in 0.66 s) over a 1 s fade, then rest(),
    stopped_by "signal" (a second signal skips the rest of the fade); the end of --seconds: the
    same fade and rest, stopped_by "time". A hung or lost robot: `RobotLost` (exit 1).
@@ -30,20 +33,25 @@ import signal
 import time
 from typing import Any
 
+import mujoco
 import numpy as np
 
 from gaitgen.errors import UsageError
 from gaitgen.robot.link import Link, RobotLost, RobotRefused
 from gaitgen.robot.live import LiveGait
 from gaitgen.robot.plan import Plan, feedback_keys, sent_joints
-from gaitgen.sim.posture import FALL_TILT_RAD
-from gaitgen.sim.sensors import inertial_key
+from gaitgen.robots import RobotModel
+from gaitgen.sensing.posture import FALL_TILT_RAD
+from gaitgen.sensing.keys import fsr_key, inertial_key
 
 STAND_S = 2.0
 FADE_S = 1.0
 WAKE_WAIT_S, REST_WAIT_S = 10.0, 10.0  # what wakeUp / rest may take on top of the call timeout
 LATE_S = 0.005
 ANGLES = [inertial_key("AngleX"), inertial_key("AngleY")]
+FEET = [fsr_key("LFoot", "TotalWeight"), fsr_key("RFoot", "TotalWeight")]  # the stand check's
+UPRIGHT_TILT_RAD = np.deg2rad(20.0)  # naoqi-sim reads 10 deg standing (its stand pose leans), 1 crouched, 100+ fallen
+ON_FEET_SHARE = 0.4  # of its mass on its feet: standing and crouched read all of it; lifted or sitting, little
 
 
 def sensor_keys(plan: Plan) -> list[str]:
@@ -71,8 +79,9 @@ class GaitSource:
         return FADE_S
 
 
-def check_robot(link: Link, plan: Plan) -> None:
-    """The pre-motion checks that need the robot (no motion call)."""
+def check_robot(link: Link, plan: GaitSource) -> None:
+    """The pre-motion checks that need the robot (no motion call but getBodyNames): its joints, the
+    ALMemory keys the run reads, and that it stands (`check_standing`)."""
     try:
         body = link.call(link.motion, "getBodyNames", "Body")
     except RobotRefused as refused:
@@ -80,7 +89,8 @@ def check_robot(link: Link, plan: Plan) -> None:
     missing = [j for j in plan.robot.joint_names if j not in body]
     if missing:
         raise UsageError(f"the robot at {link.url} has no joint(s) {', '.join(missing)}; refused")
-    keys = plan.keys
+    keys = list(dict.fromkeys([*plan.keys, *FEET]))
+    readings: list[Any] = []
     try:
         readings = link.call(link.memory, "getListData", keys)
         unserved = [key for key, value in zip(keys, readings) if not isinstance(value, (int, float))]
@@ -89,10 +99,38 @@ def check_robot(link: Link, plan: Plan) -> None:
         if not unserved:
             raise UsageError(f"the robot at {link.url} refused a check: {refused}") from None
     if unserved:
-        reader = f"gait {plan.name}'s feedback and the fall check read" if len(keys) > 2 else \
-            "the fall check reads"
         raise UsageError(f"the robot at {link.url} does not serve the ALMemory key(s) {', '.join(unserved)}, "
-                         f"which {reader}; refused")
+                         f"which {_readers(plan, unserved)}; refused")
+    check_standing(link.url, plan.robot, dict(zip(keys, readings)))
+
+
+def _readers(plan: GaitSource, keys: list[str]) -> str:
+    """Who reads these keys, as the end of a sentence ("the fall check and the stand check read")."""
+    who = [f"gait {plan.name}'s feedback"] if set(keys) & set(plan.keys[len(ANGLES):]) else []
+    who += ["the fall check"] if set(keys) & set(ANGLES) else []
+    who += ["the stand check"] if set(keys) & set(ANGLES + FEET) else []
+    return " and ".join(who) + (" reads" if len(who) == 1 else " read")
+
+
+def check_standing(url: str, robot: RobotModel, readings: dict[str, float]) -> None:
+    """Refuse a robot that is not upright on its feet: wakeUp and the stand pose would stand a fallen
+    (or sitting, or held up) robot up by force. One UsageError line."""
+    why = posture_fault(readings[ANGLES[0]], readings[ANGLES[1]], sum(readings[k] for k in FEET),
+                        mujoco.mj_getTotalmass(robot.model))
+    if why is not None:
+        raise UsageError(f"the robot at {url} is not upright on its feet: {why}; stand it on its feet first "
+                         f"(wakeUp would force it up); refused")
+
+
+def posture_fault(roll: float, pitch: float, feet_kg: float, mass_kg: float) -> str | None:
+    """What is wrong with the posture read from the IMU's angles and the feet's FSRs (None: upright, on its feet)."""
+    lean = tilt(roll, pitch)
+    if lean > UPRIGHT_TILT_RAD:
+        return f"its torso is {np.rad2deg(lean):.0f} deg from upright (at most {np.rad2deg(UPRIGHT_TILT_RAD):.0f})"
+    if feet_kg < ON_FEET_SHARE * mass_kg:
+        return (f"its feet carry {feet_kg:.1f} kg of its {mass_kg:.1f} kg (at least {ON_FEET_SHARE:.0%}: "
+                f"it is lying, sitting or held up)")
+    return None
 
 
 def _served(link: Link, key: str) -> bool:
@@ -133,7 +171,7 @@ class _Signals:
 
 def deploy(plan: Plan | Any, url: str, timeout: float) -> dict[str, Any]:
     """Deploy a result's plan, or a tick source with the same few attributes (`GaitSource`'s: a
-    `gaitgen drive` schedule's is `playback.steer.ScheduleSource`)."""
+    `gaitgen drive` schedule's is `control.steer.ScheduleSource`)."""
     plan = GaitSource(plan) if isinstance(plan, Plan) else plan
     link = Link(url, timeout)
     try:

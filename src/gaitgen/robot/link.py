@@ -9,12 +9,12 @@ listening at the URL is a one-line `UsageError`: nothing has moved, and the URL 
 
 from __future__ import annotations
 
-import os
 from typing import Any
 
 import qi
 
 from gaitgen.errors import UsageError
+from gaitgen.robot.qilog import quiet
 
 _LOST = ("Socket is not connected", "Session closed", "Session not connected", "disconnected")
 
@@ -27,15 +27,9 @@ class RobotRefused(Exception):
     """The robot answered the call with an error."""
 
 
-def _quiet() -> None:
-    """qi logs to stdout, where --json must be the only output: silent unless QI_LOG_LEVEL says otherwise."""
-    if "QI_LOG_LEVEL" not in os.environ:
-        qi.logging.setLevel(qi.logging.SILENT)
-
-
 class Link:
     def __init__(self, url: str, timeout: float) -> None:
-        _quiet()
+        quiet()
         self.url, self.timeout = url, timeout
         self.session = qi.Session()
         try:

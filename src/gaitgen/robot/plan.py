@@ -24,6 +24,7 @@ deploy commands each tick (the gait's, then those only its reflexes move).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -32,9 +33,10 @@ import numpy as np
 from gaitgen.errors import UsageError
 from gaitgen.results import Result
 from gaitgen.robots import RobotModel
-from gaitgen.sim.commands import cpg_targets, open_loop_commands
-from gaitgen.sim.sensors import fsr_key, inertial_key
-from gaitgen.sim.timeline import EpisodeConfig, blend_weight
+from gaitgen.control.shaping import cpg_targets
+from gaitgen.control.gait import open_loop_commands
+from gaitgen.sensing.keys import fsr_key, inertial_key
+from gaitgen.control.timeline import EpisodeConfig, blend_weight
 
 SLACK = 1e-9
 
@@ -80,13 +82,12 @@ def make_plan(robot: RobotModel, result: Result, seconds: float) -> Plan:
     ids = result.joint_ids(robot)
     commands = result.commands(robot, config) if not result.gait.closed_loop else \
         open_loop_commands(robot, ids, result.cpg(), config)[0]  # the feedback's part is only known live
-    _check_unclipped(robot, result, config, ids)
-    _check_commands(robot, result, commands)
+    check_stream(robot, _wanted(robot, result, config, ids), commands, [(0, str(result.path))], -config.settle_s)
     return Plan(robot, result, seconds, config, commands, tuple(result.gait.joints), ids)
 
 
 def feedback_keys(gait) -> tuple[str, ...]:
-    """The ALMemory keys a gait's feedback reads (`sim.feedback.GaitFeedback`); () for an open-loop gait."""
+    """The ALMemory keys a gait's feedback reads (`control.feedback.GaitFeedback`); () for an open-loop gait."""
     keys = [inertial_key(reflex.signal) for reflex in gait.reflexes]
     if gait.contact is not None:
         keys += [fsr_key("LFoot", "TotalWeight"), fsr_key("RFoot", "TotalWeight")]
@@ -98,31 +99,51 @@ def sent_joints(gait) -> tuple[str, ...]:
     return tuple(dict.fromkeys([*gait.joints, *(j for reflex in gait.reflexes for j in reflex.joints)]))
 
 
-def _check_unclipped(robot: RobotModel, result: Result, config: EpisodeConfig, ids: np.ndarray) -> None:
-    ticks, dt = config.ticks(robot), robot.biped.physics.control_period
-    targets = cpg_targets(result.cpg(), config, robot)[0]  # (ticks, joints), not clipped
-    weight = np.array([blend_weight(k * dt, config.settle_s) for k in range(ticks)])[:, None]
-    stand = robot.stand_ctrl[ids]
-    wanted = stand + weight * (targets - stand)
-    low, high = robot.ctrl_low[ids], robot.ctrl_high[ids]
+def check_stream(robot: RobotModel, wanted: np.ndarray, commands: np.ndarray, spans: Sequence[tuple[int, str]],
+                 t0_s: float = 0.0) -> None:
+    """The one refusal of every path to the robot (a result's plan, a drive schedule's stream), run on the
+    whole planned stream before anything is sent, so no path can skip it.
+
+    `wanted` (ticks, nu) is what the CPG asks for (the shaper's input: settle blend, before the clip),
+    `commands` (ticks, nu) what would be sent; `spans` [(first tick, who sends from there)] name the
+    sender in the message, `t0_s` is when tick 0 is (a result: -settle). One UsageError line."""
+    dt = robot.biped.physics.control_period
+    low, high = robot.ctrl_low, robot.ctrl_high
     bad = (wanted < low - SLACK) | (wanted > high + SLACK)
     if bad.any():
-        tick, j = (int(i) for i in np.argwhere(bad)[0])
-        joint = result.gait.joints[j]
-        worst = wanted[:, j].min() if wanted[tick, j] < low[j] else wanted[:, j].max()
-        raise UsageError(f"{result.path}: the gait sends {joint} to {worst:.3f} rad, outside its range "
-                         f"[{low[j]:.4f}, {high[j]:.4f}] (first at t = {tick * dt - config.settle_s:.2f} s); "
+        tick, i = (int(v) for v in np.argwhere(bad)[0])
+        begin, end, who = _span(spans, tick, len(wanted))
+        column = wanted[begin:end, i]
+        worst = column.min() if wanted[tick, i] < low[i] else column.max()
+        raise UsageError(f"{who}: the gait sends {robot.joint_names[i]} to {worst:.3f} rad, outside its range "
+                         f"[{low[i]:.4f}, {high[i]:.4f}] (first at t = {tick * dt + t0_s:.2f} s); "
                          f"refused: the robot would hold it against its end stop")
-
-
-def _check_commands(robot: RobotModel, result: Result, commands: np.ndarray) -> None:
-    outside = (commands < robot.ctrl_low - SLACK) | (commands > robot.ctrl_high + SLACK)
+    outside = (commands < low - SLACK) | (commands > high + SLACK)
     steps = np.abs(np.diff(np.vstack([robot.stand_ctrl, commands]), axis=0))
-    fast = steps > robot.max_speed * robot.biped.physics.control_period + SLACK
+    fast = steps > robot.max_speed * dt + SLACK
     for bad, what in ((outside, "outside its range"), (fast, "faster than its max speed")):
         if bad.any():
             tick, i = (int(v) for v in np.argwhere(bad)[0])
-            raise UsageError(f"{result.path}: command {tick} moves {robot.joint_names[i]} {what}; refused")
+            who = _span(spans, tick, len(commands))[2]
+            raise UsageError(f"{who}: command {tick} moves {robot.joint_names[i]} {what}; refused")
+
+
+def _span(spans: Sequence[tuple[int, str]], tick: int, ticks: int) -> tuple[int, int, str]:
+    """The span holding `tick`: its first tick, the next span's first (or `ticks`) and its sender."""
+    starts = [start for start, _ in spans] + [ticks]
+    k = max(n for n, start in enumerate(starts[:-1]) if start <= tick)
+    return starts[k], starts[k + 1], spans[k][1]
+
+
+def _wanted(robot: RobotModel, result: Result, config: EpisodeConfig, ids: np.ndarray) -> np.ndarray:
+    """What the CPG asks for each tick, (ticks, nu): the stand pose blended into its targets over the
+    settle, before the shaper's clip (`CommandShaper`'s own input)."""
+    ticks, dt = config.ticks(robot), robot.biped.physics.control_period
+    targets = cpg_targets(result.cpg(), config, robot)[0]  # (ticks, joints), not clipped
+    weight = np.array([blend_weight(k * dt, config.settle_s) for k in range(ticks)])[:, None]
+    wanted = np.tile(robot.stand_ctrl, (ticks, 1))
+    wanted[:, ids] = robot.stand_ctrl[ids] + weight * (targets - robot.stand_ctrl[ids])
+    return wanted
 
 
 def print_plan(plan: Plan) -> None:

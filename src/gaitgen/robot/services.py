@@ -9,13 +9,14 @@ RuntimeError with exactly the message (`names.NaoqiError`). Every value sent is 
 
 Test hook, not a NAOqi key: ALMemory `gaitgen/Calls` is the list of ALMotion methods called so
 far, in order (a test checks that a refused deploy made no motion call); `gaitgen/Timing` the
-physics thread's tick figures; `gaitgen/Fallen` (sim.sensors.FALL_KEY) the fall flag now.
+physics thread's tick figures; `gaitgen/Fallen` (sensing.keys.FALL_KEY) the fall flag now.
 `serve(..., hidden=KEYS)` (`naoqi-sim --hide-key`) answers those keys as unknown: a robot that
 lacks a sensor, for testing a deploy's sensor check.
 """
 
 from __future__ import annotations
 
+import re
 import signal
 import threading
 from collections.abc import Callable
@@ -28,9 +29,10 @@ import qi
 from gaitgen.errors import UsageError
 from gaitgen.playback.render import VIDEO_FPS, frame_stride, frames, save_video
 from gaitgen.robot.names import BodyNames, NaoqiError, check_url, plain, values
+from gaitgen.robot.qilog import quiet
 from gaitgen.robot.simulator import SimNao
 from gaitgen.robots import RobotModel
-from gaitgen.sim.sensors import FALL_KEY
+from gaitgen.sensing.keys import FALL_KEY
 
 CALLS_KEY = "gaitgen/Calls"
 TIMING_KEY = "gaitgen/Timing"
@@ -189,6 +191,14 @@ class ALMemory(_Service):
         return float(sim.values[index])
 
 
+def listen_cause(text: str) -> str:
+    """The cause in qi's listen error, on one line: its last line without the endpoint and boost's
+    source location ("...endpoints:\nfailed to listen on H:P: bind: Address already in use [system:98 at ...]")."""
+    last = " ".join(text.strip().splitlines()[-1:]) or text
+    last = re.sub(r"\s*\[system:.*\]\s*$", "", last)
+    return re.sub(r"^failed to listen on \S+: ", "", last).strip() or " ".join(text.split())
+
+
 def serve(robot: RobotModel, url: str, seconds: float | None, on_ready: Callable[[str], None],
           hidden: tuple[str, ...] = (), video: Path | None = None) -> dict[str, Any]:
     """Serve the simulated Nao at `url` until SIGINT/SIGTERM (or `seconds`); the run's figures.
@@ -200,11 +210,12 @@ def serve(robot: RobotModel, url: str, seconds: float | None, on_ready: Callable
     sim = SimNao(robot)
     if video is not None:
         sim.film, sim.film_every = [], frame_stride(sim.period)
+    quiet()
     session = qi.Session()
     try:
         session.listenStandalone(url)
     except RuntimeError as error:
-        raise UsageError(f"cannot listen on {url}: {str(error).splitlines()[0]}") from None
+        raise UsageError(f"cannot listen on {url}: {listen_cause(str(error))}") from None
     calls: list[str] = []
     names = BodyNames(robot)
     session.registerService("ALMotion", ALMotion(sim, names, calls))
