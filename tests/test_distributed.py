@@ -26,11 +26,11 @@ import pytest
 pytest.importorskip("ray", reason="the Ray backend needs `pip install gaitgen[ray]`")
 
 from gaitgen.cli import main
+from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.errors import UsageError
 from gaitgen.evolve.run import RunConfig, evolve
 from gaitgen.gaits import Genome, load_gait
 from gaitgen.sim.distributed import RayEvaluator, chunks, merge
-from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.sim.evaluate import Evaluator
 from gaitgen.sim.task import Metrics
 

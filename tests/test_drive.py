@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from gaitgen.cli import main
-from gaitgen.cpg import amplitude, mean_period, trajectory
 from gaitgen.control import steer
+from gaitgen.cpg import amplitude, mean_period, trajectory
 from gaitgen.drive.run import blocks
 from gaitgen.drive.schedule import Segment, drive_commands, read_schedule
 from gaitgen.robots import load

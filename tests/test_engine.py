@@ -8,13 +8,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gaitgen.gaits import Genome, load_gait
 from gaitgen.control.gait import GaitController, open_loop_commands
-from gaitgen.sim.engine import Engine, run_per_step
-from gaitgen.sim.trajectories import Trajectories
 from gaitgen.control.timeline import EpisodeConfig
+from gaitgen.gaits import Genome, load_gait
+from gaitgen.sim.engine import Engine, run_per_step
 from gaitgen.sim.evaluate import Evaluator
 from gaitgen.sim.task import FAILED_FITNESS, Task
+from gaitgen.sim.trajectories import Trajectories
 
 SHORT = EpisodeConfig(episode_s=2.0, settle_s=0.5, chunk_s=0.5)
 

@@ -169,11 +169,12 @@ def test_a_known_walk_walks_and_a_known_bad_gait_falls_every_time(capsys):
     assert walk[0] == walk[1]
     assert not walk[0]["fell"] and walk[0]["speed_mps"] > 0.12 and walk[0]["drift_m"] < 0.1 * walk[0]["distance_m"]
 
+    import numpy as np
+
+    from gaitgen.control.timeline import EpisodeConfig
     from gaitgen.gaits import load_gait
     from gaitgen.robots import load
-    from gaitgen.control.timeline import EpisodeConfig
     from gaitgen.sim.evaluate import Evaluator
-    import numpy as np
 
     robot = load()
     evaluator = Evaluator(robot, load_gait("frontal", robot), "limit-cycle", EpisodeConfig(episode_s=4), 1)

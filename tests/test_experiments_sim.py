@@ -103,9 +103,9 @@ def test_sprint_runs_a_result_on_the_schedule_beside_the_plain_walk(frontal, tmp
 
 @pytest.mark.parametrize("kind", ["limit-cycle", "sine", "fourier"])
 def test_every_oscillator_model_stays_continuous_through_a_tau_schedule(kind: str) -> None:
-    from gaitgen.robots import load
     from gaitgen.control.shaping import cpg_targets
     from gaitgen.control.timeline import EpisodeConfig
+    from gaitgen.robots import load
 
     robot = load()
     genome = Genome.of(load_gait("frontal"), kind)
@@ -195,8 +195,8 @@ def test_tiny_lateral_evolve_writes_a_replayable_result(tmp_path: Path, capsys) 
 
 
 def test_heading_weight_penalises_a_turn_only_when_asked() -> None:
-    from gaitgen.sim.trajectories import Trajectories
     from gaitgen.sim.task import Task
+    from gaitgen.sim.trajectories import Trajectories
 
     dt, steps, settle = 0.01, 1100, 100
     moving = np.clip((np.arange(steps) + 1 - settle) * dt, 0, None)

@@ -6,14 +6,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gaitgen.gaits import Genome, load_gait
-from gaitgen.sensing.state import state_keys
-from gaitgen.sim.engine import closed_loop, run_per_step
 from gaitgen.control.feedback import GaitFeedback
 from gaitgen.control.gait import GaitController
-from gaitgen.sensing.keys import fsr_key, inertial_key
-from gaitgen.sim.task import Task
 from gaitgen.control.timeline import EpisodeConfig
+from gaitgen.gaits import Genome, load_gait
+from gaitgen.sensing.keys import fsr_key, inertial_key
+from gaitgen.sensing.state import state_keys
+from gaitgen.sim.engine import closed_loop, run_per_step
+from gaitgen.sim.task import Task
 
 TICK_CHUNKS = EpisodeConfig(episode_s=1.5, settle_s=0.5, chunk_s=0.01)
 

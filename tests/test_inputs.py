@@ -15,10 +15,10 @@ import pytest
 
 from gaitgen.cli import build_parser, main
 from gaitgen.cli.support import print_pairs
+from gaitgen.control.steer import SpeedMap
+from gaitgen.drive.schedule import read_schedule
 from gaitgen.errors import UsageError
 from gaitgen.options import MAX_SECONDS, number
-from gaitgen.drive.schedule import read_schedule
-from gaitgen.control.steer import SpeedMap
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -3,21 +3,22 @@
 import dataclasses
 import json
 import shutil
-from pathlib import Path
 from importlib import resources
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from gaitgen.cli import main
-from gaitgen.errors import UsageError
-from gaitgen.sim.engine import Engine
 from gaitgen.control.timeline import EpisodeConfig
-from gaitgen.sim.task import Task
+from gaitgen.errors import UsageError
 from gaitgen.playback.export import gait_motion
 from gaitgen.playback.motion import Motion, format_motion, motion_commands, parse_motion, read_motion, write_motion
 from gaitgen.playback.race import load_lane, race
-from gaitgen.results import locate, read_result as load_result
+from gaitgen.results import locate
+from gaitgen.results import read_result as load_result
+from gaitgen.sim.engine import Engine
+from gaitgen.sim.task import Task
 
 # a walking frontal gait (CMA-ES, 0.19 m/s over 30 s): a result file needs only these fields
 WALK = Path(__file__).parent / "data" / "frontal-walk.json"  # the test walk (gaitgen evolve frontal --seed 0)

@@ -10,9 +10,9 @@ import pytest
 
 from gaitgen.cli import main
 from gaitgen.playback.race import load_lane, race, video_frames
-from gaitgen.playback.render import draw_text, frames
 from gaitgen.playback.replay import replay_commands, tick_table
 from gaitgen.results import read_result
+from gaitgen.sim.render import draw_text, frames
 
 WALK = Path(__file__).parent / "data" / "frontal-walk.json"
 KEYFRAME_WALK = resources.files("gaitgen.gaits") / "keyframe-walk.motion"

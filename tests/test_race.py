@@ -2,21 +2,22 @@
 
 import json
 import shutil
-from pathlib import Path
 from importlib import resources
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from gaitgen.cli import main
-from gaitgen.sim.engine import Engine
 from gaitgen.control.timeline import EpisodeConfig
-from gaitgen.sim.task import Task
 from gaitgen.playback.motion import motion_commands, read_motion
 from gaitgen.playback.race import load_lane, race
-from gaitgen.robots.scene import lane_bits as _lane_bits, lanes_scene
 from gaitgen.playback.replay import replay
 from gaitgen.results import read_result as load_result
+from gaitgen.robots.scene import lane_bits as _lane_bits
+from gaitgen.robots.scene import lanes_scene
+from gaitgen.sim.engine import Engine
+from gaitgen.sim.task import Task
 
 WALK = Path(__file__).parent / "data" / "frontal-walk.json"  # the test walk (gaitgen evolve frontal --seed 0)
 KEYFRAME_WALK = resources.files("gaitgen.gaits") / "keyframe-walk.motion"
@@ -145,9 +146,9 @@ def test_race_bad_input_exits_2_with_one_line(lanes, extra, words, tmp_path, cap
 
 def test_a_lateral_lane_scores_as_its_replay(robot, tmp_path):
     """Lanes score with their gait's own Task (heading weight included), as `replay` does."""
+    from gaitgen.control.timeline import EpisodeConfig
     from gaitgen.gaits import Genome, load_gait
     from gaitgen.results import result_data, write_result
-    from gaitgen.control.timeline import EpisodeConfig
 
     gait = load_gait("lateral-left", robot)
     genome = Genome.of(gait, "limit-cycle")

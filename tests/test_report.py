@@ -12,7 +12,7 @@ import pytest
 
 from gaitgen.cli import main
 from gaitgen.report import html as report
-from gaitgen.playback.render import save_video
+from gaitgen.sim.render import save_video
 
 CHROMIUM = shutil.which("chromium")
 

@@ -12,14 +12,13 @@ import numpy as np
 import pytest
 
 from gaitgen.cli import main
+from gaitgen.control.gait import gait_controller
+from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.gaits import Genome, load_gait
 from gaitgen.playback.replay import replay
 from gaitgen.results import read_result
-from gaitgen.sensing.state import state_keys
 from gaitgen.sim.engine import closed_loop
-from gaitgen.control.gait import gait_controller
 from gaitgen.sim.task import Task
-from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.sim.worlds import Box, BumpField, Push, Ranges, World, draw, push_step, simulate
 
 WALK = Path(__file__).parent / "data" / "frontal-walk.json"

@@ -6,10 +6,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from gaitgen.sensing.posture import tilt
-from gaitgen.sensing.stream import SensorNoise, SensorStream
-from gaitgen.sensing.sensors import Sensors
 from gaitgen.sensing.keys import fsr_key, inertial_key, joint_key
+from gaitgen.sensing.posture import tilt
+from gaitgen.sensing.sensors import Sensors
+from gaitgen.sensing.stream import SensorNoise, SensorStream
 
 
 @pytest.fixture(scope="module")

@@ -11,13 +11,13 @@ import numpy as np
 import pytest
 
 from gaitgen.cli import main
+from gaitgen.control.gait import GaitController, command_chunks, open_loop_commands
+from gaitgen.control.shaping import cpg_targets
+from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.errors import UsageError
 from gaitgen.gaits import Genome, load_gait, parse_gait
 from gaitgen.robots import load
-from gaitgen.control.gait import GaitController, command_chunks, open_loop_commands
-from gaitgen.control.shaping import cpg_targets
 from gaitgen.sim.evaluate import Evaluator
-from gaitgen.control.timeline import EpisodeConfig
 
 SPRINT_TOML = (Path(__file__).resolve().parents[1] / "src" / "gaitgen" / "gaits" / "frontal-sprint.toml").read_text()
 TABLE = "[sprint]\ntau_factors = [1.5, 1.0]\nsegments = 3\n"

@@ -103,8 +103,8 @@ def test_transfer_bad_input_is_one_line_and_exit_2(argv, words, capsys) -> None:
 
 def test_standing_robot_reads_the_same_sensors_in_both_engines(robot) -> None:
     """PyBullet's sensors under ALMemory's names, against MuJoCo's (`sensing.keys`) on the standing robot."""
-    from gaitgen.engines.pybullet.sensors import BulletSensors
     from gaitgen.engines.pybullet.robot import standing
+    from gaitgen.engines.pybullet.sensors import BulletSensors
     from gaitgen.robots.model import STAND_KEY
     from gaitgen.sensing.sensors import Sensors
 
@@ -152,11 +152,11 @@ def test_standing_robot_reads_the_same_sensors_in_both_engines(robot) -> None:
 
 
 def test_transfer_runs_a_closed_loop_gait_on_pybullets_sensors(robot) -> None:
-    from gaitgen.playback.replay import replay
     from gaitgen.engines.pybullet.robot import standing
     from gaitgen.engines.pybullet.sensors import BulletSensors
-    from gaitgen.sensing.state import columns
+    from gaitgen.playback.replay import replay
     from gaitgen.results import read_result
+    from gaitgen.sensing.state import columns
 
     result = read_result("frontal-feedback")
     run = subprocess.run([sys.executable, "-m", "gaitgen.cli", "transfer", "frontal-feedback", "--engine", "pybullet",

@@ -9,8 +9,16 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
+from gaitgen.control.gait import GaitController, command_chunks
+from gaitgen.control.timeline import EpisodeConfig
+from gaitgen.gaits import Genome, load_gait
 from gaitgen.progress import Steps
 from gaitgen.robots import RobotModel
+from gaitgen.sim.engine import Engine
+from gaitgen.sim.engine import closed_loop as run_closed
+from gaitgen.sim.evaluate import Evaluator
+from gaitgen.sim.state import initial_states
+from gaitgen.sim.task import Task
 
 PHYSICS_REPEATS = 3
 
@@ -21,7 +29,6 @@ def rollout_steps_per_s(robot: RobotModel, threads: int, batch: int, steps: int,
 
     On the model the engine runs (sensors off: evaluation reads the state, not the sensors).
     """
-    from gaitgen.sim.state import initial_states
 
     model = robot.blind_model
     datas = [mujoco.MjData(model) for _ in range(threads)]
@@ -68,11 +75,6 @@ def engine(robot: RobotModel, batch: int = 32, seconds: float = 10.0, rounds: in
     The two alternate, round after round, and each figure is the median over the rounds, so a
     noisy neighbour slows both alike and the ratio measures the engine's own overhead.
     """
-    from gaitgen.sim.engine import Engine
-    from gaitgen.sim.state import initial_states
-    from gaitgen.sim.task import Task
-    from gaitgen.control.timeline import EpisodeConfig
-
     config = EpisodeConfig(episode_s=seconds)
     ticks = config.ticks(robot)
     steps = ticks * robot.control_substeps
@@ -124,11 +126,6 @@ def closed_loop(robot: RobotModel, batch: int = 32, seconds: float = 10.0, round
     Same population (the frontal gait at mid-range genes, which stands), episode and 2 threads; the
     two alternate round after round; the figure is the median of the per-round ratios.
     """
-    from gaitgen.gaits import Genome, load_gait
-    from gaitgen.control.gait import GaitController, command_chunks
-    from gaitgen.sim.engine import Engine, closed_loop as run_closed
-    from gaitgen.sim.task import Task
-    from gaitgen.control.timeline import EpisodeConfig
 
     gait = load_gait("frontal", robot)
     genome, task, ids = Genome.of(gait, "limit-cycle"), Task.for_gait(robot, gait), robot.joint_ids(gait.joints)
@@ -158,9 +155,6 @@ def peak_memory_mb(robot: RobotModel, population: int, seconds: float) -> float:
     """Peak resident memory of this process after one frontal generation of `population`."""
     import resource
 
-    from gaitgen.gaits import load_gait
-    from gaitgen.sim.evaluate import Evaluator
-    from gaitgen.control.timeline import EpisodeConfig
 
     gait = load_gait("frontal", robot)
     evaluator = Evaluator(robot, gait, "limit-cycle", EpisodeConfig(episode_s=seconds), workers=2)

@@ -2,7 +2,7 @@
 
 The pattern of evolve's bar (`report.progress.GenerationBar`): a rich bar when stderr is a
 terminal, otherwise a plain line every tenth of the work, so that a log shows it too and stdout
-stays one JSON object with --json. One helper, low in the layers, so that `playback.render`
+stays one JSON object with --json. One helper, low in the layers, so that `sim.render`
 (every video: replay, race, drive, naoqi-sim) and `bench` use it without the CLI's help.
 """
 

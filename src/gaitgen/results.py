@@ -19,13 +19,13 @@ import mujoco
 import numpy as np
 
 from gaitgen import __version__
+from gaitgen.control.gait import GaitController, command_chunks, gait_controller
+from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.cpg.base import Oscillator
 from gaitgen.errors import UsageError
 from gaitgen.gaits import Gait, Genome, offsets, parse_gait
 from gaitgen.robots import RobotModel, load
-from gaitgen.control.gait import GaitController, command_chunks, gait_controller
 from gaitgen.sim.task import Task
-from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.storage import atomic_write
 
 RESULT_FORMAT = 1

@@ -48,7 +48,7 @@ def cmd_drive(args: argparse.Namespace) -> None:
         summary["plot"] = str(args.plot)
     if args.video is not None:
         from gaitgen.drive.media import video_frames
-        from gaitgen.playback.render import VIDEO_FPS, save_video
+        from gaitgen.sim.render import VIDEO_FPS, save_video
 
         summary["video_frames"] = save_video(video_frames(robot, run), args.video, VIDEO_FPS)
         summary["video"] = str(args.video)

@@ -8,8 +8,8 @@ from pathlib import Path
 from typing import Any
 
 from gaitgen.cli.support import command, emit
-from gaitgen.options import positive, within
 from gaitgen.errors import Interrupted, UsageError
+from gaitgen.options import positive, within
 
 
 def default_out(config) -> Path:

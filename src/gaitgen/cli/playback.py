@@ -7,9 +7,8 @@ from pathlib import Path
 from typing import Any
 
 from gaitgen.cli.support import command, emit
-from gaitgen.options import number, positive, within
 from gaitgen.errors import UsageError
-
+from gaitgen.options import positive, within
 
 MAX_TRIALS = 1000  # perturbed starts of one replay
 
@@ -30,8 +29,8 @@ def output(flag: str, suffix: str):
 
 def cmd_replay(args: argparse.Namespace) -> None:
     from gaitgen.playback.replay import replay, replay_commands, tick_table, video_frames, write_csv
-    from gaitgen.robots import load
     from gaitgen.results import read_result
+    from gaitgen.robots import load
 
     result = read_result(Path(args.result))
     video, table = args.video, args.csv
@@ -50,7 +49,7 @@ def cmd_replay(args: argparse.Namespace) -> None:
         summary["csv"] = str(table)
         summary["csv_rows"] = len(data)
     if video is not None:
-        from gaitgen.playback.render import VIDEO_FPS, frames, save_video
+        from gaitgen.sim.render import VIDEO_FPS, frames, save_video
 
         qpos = video_frames(traj)
         count = save_video(frames(load(), qpos), video, VIDEO_FPS, total=len(qpos))
@@ -96,9 +95,9 @@ def _add_replay(sub: argparse._SubParsersAction) -> None:
 
 def cmd_race(args: argparse.Namespace) -> None:
     from gaitgen.playback.race import load_lane, race, save_plot, unique_names, video_frames
-    from gaitgen.playback.render import VIDEO_FPS, save_video
     from gaitgen.robots import load
     from gaitgen.robots.scene import LANE_SPACING
+    from gaitgen.sim.render import VIDEO_FPS, save_video
 
     video, plot = args.video, args.plot
     robot = load()

@@ -8,8 +8,9 @@ from pathlib import Path
 from typing import Any
 
 from gaitgen.cli.support import command, emit, print_pairs
-from gaitgen.options import positive, within
 from gaitgen.errors import UsageError
+from gaitgen.options import positive, within
+
 
 def _robot():
     from gaitgen.robots import load
@@ -90,7 +91,7 @@ def _add_view(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_snapshot(args: argparse.Namespace) -> None:
-    from gaitgen.playback.render import frames, save_image
+    from gaitgen.sim.render import frames, save_image
     from gaitgen.storage import writable
 
     path = writable(Path(args.out))

@@ -13,8 +13,8 @@ from gaitgen.options import positive
 
 
 def cmd_robustness(args: argparse.Namespace) -> None:
-    from gaitgen.evolve.files import run_lock
     from gaitgen.checks.robustness import polar_plot, robustness, write_csv
+    from gaitgen.evolve.files import run_lock
     from gaitgen.results import read_result
     from gaitgen.storage import atomic_write, writable
 

@@ -4,13 +4,12 @@
 
 from __future__ import annotations
 
-
 import numpy as np
 
+from gaitgen.control.timeline import EpisodeConfig, blend_weight
 from gaitgen.cpg import trajectory
 from gaitgen.cpg.base import Oscillator
 from gaitgen.robots import RobotModel
-from gaitgen.control.timeline import EpisodeConfig, blend_weight
 
 
 class TauScheduled:

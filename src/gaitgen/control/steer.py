@@ -39,12 +39,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gaitgen.control.shaping import CommandShaper
 from gaitgen.cpg import LimitCycle
+from gaitgen.cpg.base import Oscillator
 from gaitgen.errors import UsageError
 from gaitgen.options import inward
-from gaitgen.cpg.base import Oscillator
 from gaitgen.robots import RobotModel
-from gaitgen.control.shaping import CommandShaper
 
 STOP = "stop"
 MORPH_S = 1.0  # s: a switch

@@ -8,9 +8,9 @@ from pathlib import Path
 import numpy as np
 
 from gaitgen.drive.run import DriveRun, nominal, sliding
-from gaitgen.playback.render import draw_text, frame_stride, frames
 from gaitgen.plotting import pyplot, save_png
 from gaitgen.robots import RobotModel
+from gaitgen.sim.render import draw_text, frame_stride, frames
 
 PANELS = (("vx (m/s, forward)", 0), ("vy (m/s, left)", 1), ("yaw rate (rad/s, left)", 2))
 

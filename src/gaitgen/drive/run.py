@@ -24,17 +24,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gaitgen.control.gait import GaitController, command_chunks
+from gaitgen.control.steer import KNOBS, MORPH_S, POSTURE_S, STOP, Block, Driver, SpeedMap
+from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.cpg import LimitCycle
 from gaitgen.drive.schedule import Segment, drive_commands
-from gaitgen.control.steer import KNOBS, MORPH_S, POSTURE_S, STOP, Block, Driver, SpeedMap
 from gaitgen.results import Result
 from gaitgen.robots import RobotModel
-from gaitgen.control.gait import GaitController, command_chunks
-from gaitgen.sim.engine import Engine
-from gaitgen.sensing.posture import heading_track
 from gaitgen.sensing.keys import inertial_key
+from gaitgen.sensing.posture import heading_track
+from gaitgen.sim.engine import Engine
 from gaitgen.sim.task import Task
-from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.sim.trajectories import Trajectories
 
 SPEED_SCALES = np.linspace(0.2, 1.0, 8)

@@ -22,9 +22,9 @@ from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
+from gaitgen.control.steer import MORPH_S, POSTURE_S, STOP
 from gaitgen.errors import UsageError
 from gaitgen.options import MAX_SECONDS, out_of_bounds
-from gaitgen.control.steer import MORPH_S, POSTURE_S, STOP
 from gaitgen.results import Result, read_result, shipped_results
 
 COMMAND_RESULTS = {"forward": "frontal", "left": "lateral-left", "right": "lateral-right",

@@ -18,6 +18,7 @@ from typing import Any
 
 from gaitgen import __version__
 from gaitgen.errors import UsageError
+from gaitgen.plotting import pyplot
 from gaitgen.storage import atomic_write
 
 CHECKPOINT_FORMAT = 1
@@ -110,7 +111,6 @@ def fitness_figure(history: list[dict[str, Any]], episode_s: float, validate_s: 
     curves (10 s and 30 s episodes by default) share one axis; whole generations on the x axis."""
     from matplotlib.ticker import MaxNLocator
 
-    from gaitgen.plotting import pyplot
 
     plt = pyplot()
     generations = [int(h["generation"]) for h in history]

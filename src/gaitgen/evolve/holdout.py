@@ -16,6 +16,8 @@ from typing import Any
 
 import numpy as np
 
+from gaitgen.sim.evaluate import gait_worlds
+
 HOLDOUT_WORLDS = 8
 CANDIDATES = 30
 HOLDOUT_KEY = 2**32 - 1  # the generator's key beside the seed: no run has that many generations
@@ -23,8 +25,6 @@ HOLDOUT_KEY = 2**32 - 1  # the generator's key beside the seed: no run has that 
 
 def holdout_worlds(seed: int, gait, episode_s: float) -> tuple:
     """The nominal world and HOLDOUT_WORLDS - 1 drawn from the gait's ranges, the same for every run of the seed."""
-    from gaitgen.sim.evaluate import gait_worlds
-
     return gait_worlds(gait, episode_s, HOLDOUT_WORLDS, [seed, HOLDOUT_KEY])
 
 

@@ -27,19 +27,21 @@ from typing import Any, Callable
 import numpy as np
 
 from gaitgen import __version__
+from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.errors import UsageError
+from gaitgen.evolve.champion import champion as pick_champion
+from gaitgen.evolve.champion import checker
 from gaitgen.evolve.config import RunConfig, differing_setting, resolved, resume_view
 from gaitgen.evolve.files import fitness_figure, read_checkpoint, run_lock, write_checkpoint, write_csv, write_toml
-from gaitgen.evolve.champion import champion as pick_champion, checker
 from gaitgen.evolve.holdout import HOLDOUT_WORLDS, holdout_worlds, score_holdout
 from gaitgen.evolve.optimizers import make_optimizer
 from gaitgen.gaits import Gait, Genome, load_gait, parse_gait
 from gaitgen.plotting import save_png
 from gaitgen.results import result_data, write_result
 from gaitgen.robots import load
-from gaitgen.sim.evaluate import gait_worlds
+from gaitgen.sim.distributed import RayEvaluator
+from gaitgen.sim.evaluate import Evaluator, gait_worlds
 from gaitgen.sim.state import Start
-from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.sim.worlds import World
 from gaitgen.storage import atomic_write
 
@@ -64,10 +66,8 @@ class Progress:
 def make_evaluator(config: RunConfig, gait: Gait, episode: EpisodeConfig):
     robot = load()
     if config.backend == "ray":
-        from gaitgen.sim.distributed import RayEvaluator
 
         return RayEvaluator(robot, gait, config.oscillator, episode, config.workers, config.address)
-    from gaitgen.sim.evaluate import Evaluator
 
     return Evaluator(robot, gait, config.oscillator, episode, config.workers)
 

@@ -77,9 +77,9 @@ def run(args: argparse.Namespace, out_dir: Path) -> dict[str, Any]:
 
 def _simulate(robot, args: argparse.Namespace) -> ArmRun:
     from gaitgen.control.gait import open_loop_commands
+    from gaitgen.control.timeline import EpisodeConfig
     from gaitgen.sim.engine import Engine
     from gaitgen.sim.task import Task
-    from gaitgen.control.timeline import EpisodeConfig
 
     spec = NetworkSpec(JOINTS, (Connection(*JOINTS),))
     signs = np.array([[1.0], [-1.0]])  # in phase, anti-phase

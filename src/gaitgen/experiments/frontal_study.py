@@ -165,8 +165,8 @@ def _plot_tracking(path: Path, tracking: Tracking, result) -> None:
 def _filmstrip(path: Path, result, tracking: Tracking) -> None:
     """FILMSTRIP_FRAMES rendered frames over the last gait periods before the end (or the fall),
     each with its time after the settle (the time axis of joints.png)."""
-    from gaitgen.playback.render import draw_text, frames, save_image
     from gaitgen.robots import load
+    from gaitgen.sim.render import draw_text, frames, save_image
 
     end = tracking.last_standing
     dt = tracking.time[1] - tracking.time[0]

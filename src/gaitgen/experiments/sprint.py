@@ -34,8 +34,8 @@ from gaitgen.experiments.base import Experiment
 from gaitgen.options import number, positive, within
 
 if TYPE_CHECKING:
-    from gaitgen.results import Result
     from gaitgen.control.timeline import EpisodeConfig
+    from gaitgen.results import Result
 
 HELD_S = 5.0
 SPEED_WINDOW_S = 1.0
@@ -43,7 +43,7 @@ DEFAULT_RESULT, DEFAULT_CONTRAST = "frontal-sprint", "frontal"
 
 
 @dataclass(frozen=True)
-class Lane:
+class SprintLane:
     """One robot of the sprint: its result, CPG output (ticks, oscillators) and torso position per tick."""
 
     name: str
@@ -78,9 +78,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace, out_dir: Path) -> dict[str, Any]:
+    from gaitgen.control.timeline import EpisodeConfig
     from gaitgen.results import read_result
     from gaitgen.robots import load
-    from gaitgen.control.timeline import EpisodeConfig
 
     robot = load()
     dt = robot.biped.physics.control_period
@@ -143,7 +143,7 @@ def _over_results(reports: list[dict[str, Any]]) -> dict[str, Any]:
     }
 
 
-def _walk(robot, name: str, result: Result, config: EpisodeConfig) -> Lane:
+def _walk(robot, name: str, result: Result, config: EpisodeConfig) -> SprintLane:
     """The result's gait on the schedule, through the evaluation engine (as a replay runs it)."""
     from gaitgen.control.shaping import cpg_targets
     from gaitgen.sim.evaluate import Evaluator
@@ -157,10 +157,10 @@ def _walk(robot, name: str, result: Result, config: EpisodeConfig) -> Lane:
     position = (traj.torso[0, sub - 1 :: sub, :2] - traj.start[:2]) @ result.task(robot).target
     fall = int(traj.fall_step[0])
     targets = cpg_targets(result.cpg(), config, robot)[0]
-    return Lane(name, result, config.tau_factors, targets, position, fall // sub if fall >= 0 else None)
+    return SprintLane(name, result, config.tau_factors, targets, position, fall // sub if fall >= 0 else None)
 
 
-def _report(lane: Lane, config: EpisodeConfig, changes: np.ndarray, time: np.ndarray, robot) -> dict[str, Any]:
+def _report(lane: SprintLane, config: EpisodeConfig, changes: np.ndarray, time: np.ndarray, robot) -> dict[str, Any]:
     dt = robot.biped.physics.control_period
     held = int(round(HELD_S / dt))
     ends = [*changes.tolist(), time.size]
@@ -194,11 +194,11 @@ def _speed(position: np.ndarray, dt: float) -> np.ndarray:
     return speed
 
 
-def _key(lane: Lane) -> str:
+def _key(lane: SprintLane) -> str:
     return lane.name.replace("-", "_")
 
 
-def _write_csv(out_dir: Path, time: np.ndarray, segment: np.ndarray, lanes: list[Lane], speeds: list[np.ndarray],
+def _write_csv(out_dir: Path, time: np.ndarray, segment: np.ndarray, lanes: list[SprintLane], speeds: list[np.ndarray],
                reports: dict[str, dict[str, Any]]) -> None:
     """sprint.csv: per tick, each lane's frequency, speed and first joint's CPG output; segments.csv: per segment."""
     columns, series = ["t_s"], [time]
@@ -216,7 +216,7 @@ def _write_csv(out_dir: Path, time: np.ndarray, segment: np.ndarray, lanes: list
     (out_dir / "segments.csv").write_text("\n".join(rows) + "\n")
 
 
-def _plot(path: Path, time: np.ndarray, segment: np.ndarray, lanes: list[Lane], reports: dict[str, dict[str, Any]],
+def _plot(path: Path, time: np.ndarray, segment: np.ndarray, lanes: list[SprintLane], reports: dict[str, dict[str, Any]],
           speeds: list[np.ndarray], args: argparse.Namespace) -> None:
     from gaitgen.plotting import pyplot, save_png
 

@@ -20,10 +20,10 @@ from pathlib import Path
 
 import numpy as np
 
-from gaitgen.errors import UsageError
-from gaitgen.robots import RobotModel
 from gaitgen.control.shaping import CommandShaper
 from gaitgen.control.timeline import EpisodeConfig
+from gaitgen.errors import UsageError
+from gaitgen.robots import RobotModel
 from gaitgen.storage import atomic_write
 
 HEADER = "#WEBOTS_MOTION,V1.0"

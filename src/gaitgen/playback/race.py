@@ -21,17 +21,17 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.errors import UsageError
 from gaitgen.playback.motion import Motion, motion_commands, read_motion
-from gaitgen.playback.render import draw_text, frame_stride, project
 from gaitgen.plotting import pyplot, save_png
 from gaitgen.results import locate, read_result, shipped_results
 from gaitgen.robots import RobotModel
 from gaitgen.robots.scene import Lanes, lanes_scene
 from gaitgen.sim.engine import new_trajectories
+from gaitgen.sim.render import draw_text, frame_stride, project
 from gaitgen.sim.runner import OpenLoop, RolloutPhysics, run_chunks, split
 from gaitgen.sim.task import Metrics, Task
-from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.sim.trajectories import Recorder, Trajectories
 
 

@@ -7,11 +7,11 @@ from pathlib import Path
 
 import numpy as np
 
-from gaitgen.playback.render import frame_stride
 from gaitgen.results import Result
 from gaitgen.robots import load
-from gaitgen.sim.evaluate import Evaluator
 from gaitgen.sensing.posture import heading
+from gaitgen.sim.evaluate import Evaluator
+from gaitgen.sim.render import frame_stride
 from gaitgen.sim.task import Metrics
 from gaitgen.sim.trajectories import Trajectories
 from gaitgen.sim.trials import summary

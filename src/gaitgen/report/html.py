@@ -25,7 +25,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-
 from gaitgen.errors import UsageError
 from gaitgen.evolve.files import fitness_figure
 from gaitgen.playback.tracking import plot_tracking, track

@@ -27,7 +27,7 @@ import numpy as np
 import qi
 
 from gaitgen.errors import UsageError
-from gaitgen.playback.render import VIDEO_FPS, frame_stride, frames, save_video
+from gaitgen.sim.render import VIDEO_FPS, frame_stride, frames, save_video
 from gaitgen.robot.names import BodyNames, NaoqiError, check_url, plain, values
 from gaitgen.robot.qilog import quiet
 from gaitgen.robot.simulator import SimNao

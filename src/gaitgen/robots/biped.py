@@ -14,7 +14,7 @@ from typing import Literal
 import mujoco
 import numpy as np
 
-from gaitgen.robots.servo import add_servo
+from gaitgen.robots.servo import ServoSettings, add_servo
 
 Vec3 = tuple[float, float, float]
 
@@ -54,16 +54,6 @@ class Joint:
     max_speed: float = 0.0
     stall_torque: float = 0.0  # the motor's stall torque seen at the joint (x reduction); 0 = not known
     fixed: bool = False
-
-
-@dataclass(frozen=True)
-class ServoSettings:
-    """Position-servo parameters shared by every motor (joint damping, rotor inertia, ...)."""
-
-    kp: float
-    damping: float
-    armature: float
-    frictionloss: float
 
 
 @dataclass(frozen=True)

@@ -9,8 +9,9 @@ from functools import cached_property
 import mujoco
 import numpy as np
 
-from gaitgen.robots.biped import Biped, Physics, ServoSettings
+from gaitgen.robots.biped import Biped, Physics
 from gaitgen.robots.scene import robot_scene
+from gaitgen.robots.servo import ServoSettings
 
 STAND_KEY = "stand_init"
 

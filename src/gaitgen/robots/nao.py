@@ -4,7 +4,8 @@ simple collision shapes chosen here."""
 
 from __future__ import annotations
 
-from gaitgen.robots.biped import Biped, Foot, Joint, Link, Physics, ServoSettings, Shape
+from gaitgen.robots.biped import Biped, Foot, Joint, Link, Physics, Shape
+from gaitgen.robots.servo import ServoSettings
 
 _GREY = (0.8, 0.8, 0.82, 1.0)
 _BLUE = (0.25, 0.45, 0.85, 1.0)

@@ -19,7 +19,8 @@ import mujoco
 import numpy as np
 
 from gaitgen.errors import UsageError
-from gaitgen.robots.biped import FLOOR_CONTACT, Biped, Physics, ServoSettings, build_spec, new_spec
+from gaitgen.robots.biped import FLOOR_CONTACT, Biped, Physics, build_spec, new_spec
+from gaitgen.robots.servo import ServoSettings
 
 LANE_SPACING = 1.0  # m between lanes: far more than a fallen Nao's reach, and the contacts are filtered anyway
 SHARED_BITS = 0b11  # contact bits every lane shares (the floor's and the robot-touches-floor bit)

@@ -2,15 +2,34 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from dataclasses import dataclass
+from typing import Protocol
 
 import mujoco
 
-if TYPE_CHECKING:
-    from gaitgen.robots.biped import Joint, ServoSettings
+
+class ServoJoint(Protocol):
+    """What a servo needs of a joint (`robots.biped.Joint` has it): its name, range and motor limits."""
+
+    name: str
+    lower: float
+    upper: float
+    max_torque: float
+    max_speed: float
+    stall_torque: float
 
 
-def servo_force_limit(joint: Joint, servo: ServoSettings) -> float:
+@dataclass(frozen=True)
+class ServoSettings:
+    """Position-servo parameters shared by every motor (joint damping, rotor inertia, ...)."""
+
+    kp: float
+    damping: float
+    armature: float
+    frictionloss: float
+
+
+def servo_force_limit(joint: ServoJoint, servo: ServoSettings) -> float:
     """The actuator's force limit: what it takes to reach the joint's max speed against damping.
 
     The joint damping stands for the motor's back-EMF and gear losses, so a servo driven
@@ -28,7 +47,7 @@ def servo_force_limit(joint: Joint, servo: ServoSettings) -> float:
     return min(joint.stall_torque, servo.damping * joint.max_speed)
 
 
-def add_servo(spec: mujoco.MjSpec, joint: Joint, servo: ServoSettings) -> None:
+def add_servo(spec: mujoco.MjSpec, joint: ServoJoint, servo: ServoSettings) -> None:
     """Position servo: force = kp (target - q), clipped to `servo_force_limit`.
 
     The joint's damping (from the servo settings) supplies the velocity term outside the

@@ -14,6 +14,7 @@ import numpy as np
 
 from gaitgen.sensing.sensors import Sensors
 
+
 @dataclass(frozen=True)
 class SensorNoise:
     """Standard deviations of Gaussian noise per kind of reading (0: exact)."""

@@ -21,12 +21,12 @@ from typing import Any
 
 import numpy as np
 
+from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.errors import UsageError
 from gaitgen.gaits import Gait, check_kind, parse_gait
 from gaitgen.robots import ROBOTS, RobotModel, load
 from gaitgen.sim.evaluate import Evaluator
 from gaitgen.sim.task import Metrics
-from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.sim.trials import SIGMA_RAD
 
 # Tasks per cluster CPU by default. Each task pays a fixed cost (its CPG integration steps

@@ -16,14 +16,14 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from gaitgen.robots import RobotModel
 from gaitgen.control.base import Controller
-from gaitgen.sim.closed_loop import CHECK_TICKS, ClosedLoop
+from gaitgen.control.timeline import EpisodeConfig
+from gaitgen.robots import RobotModel
 from gaitgen.sensing.state import StateSensors, touch_model
+from gaitgen.sim.closed_loop import CHECK_TICKS, ClosedLoop
 from gaitgen.sim.runner import OpenLoop, RolloutPhysics, StepPhysics, run_chunks, split
 from gaitgen.sim.state import initial_states
 from gaitgen.sim.task import Task
-from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.sim.trajectories import Recorder, Trajectories
 
 

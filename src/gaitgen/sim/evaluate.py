@@ -16,12 +16,12 @@ import dataclasses
 
 import numpy as np
 
+from gaitgen.control.gait import GaitController, command_chunks, gait_controller
+from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.gaits import Gait, Genome
 from gaitgen.robots import RobotModel
-from gaitgen.control.gait import GaitController, command_chunks, gait_controller
 from gaitgen.sim.engine import Engine, closed_loop
 from gaitgen.sim.task import Metrics, Task
-from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.sim.trajectories import Trajectories
 from gaitgen.sim.trials import SIGMA_RAD, trial_worlds
 from gaitgen.sim.worlds import Ranges, World, draw, simulate

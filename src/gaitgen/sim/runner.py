@@ -23,17 +23,17 @@ from mujoco import rollout
 from gaitgen.sensing.state import FULL
 
 
-class Physics(Protocol):
+class ChunkPhysics(Protocol):
     def start(self, rows: np.ndarray, c0: int, state: np.ndarray, control: np.ndarray) -> Future: ...
 
 
-class Source(Protocol):
+class ChunkSource(Protocol):
     prefetch: bool  # True: commands do not depend on the states (open loop)
 
     def next(self, rows: np.ndarray, states: np.ndarray | None) -> np.ndarray | None: ...
 
 
-class Recorder(Protocol):
+class ChunkRecorder(Protocol):
     def started(self, rows: np.ndarray, c0: int, state: np.ndarray) -> None: ...
 
     def stops(self, states: np.ndarray, c0: int): ...
@@ -59,7 +59,7 @@ def split(commands: np.ndarray, per_chunk: int) -> Iterator[np.ndarray]:
         yield commands[:, t0 : t0 + per_chunk]
 
 
-def run_chunks(physics: Physics, state: np.ndarray, source: Source, recorder: Recorder, substeps: int,
+def run_chunks(physics: ChunkPhysics, state: np.ndarray, source: ChunkSource, recorder: ChunkRecorder, substeps: int,
                c0: int = 0) -> int:
     """Run rows of `state` (population, nstate) from step c0 until the source ends or all stopped.
 

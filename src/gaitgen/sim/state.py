@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gaitgen.sensing.state import FULL, state_of
+from gaitgen.sensing.state import state_of
 
 
 @dataclass(frozen=True)

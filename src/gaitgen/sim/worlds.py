@@ -32,16 +32,16 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from gaitgen.control.base import Controller
+from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.robots import RobotModel
 from gaitgen.robots.biped import FLOOR_CONTACT
-from gaitgen.control.base import Controller
-from gaitgen.sim.closed_loop import CHECK_TICKS, ClosedLoop
 from gaitgen.sensing.state import StateSensors, touch_model
+from gaitgen.sim.closed_loop import CHECK_TICKS, ClosedLoop
 from gaitgen.sim.engine import new_trajectories
 from gaitgen.sim.runner import OpenLoop, RolloutPhysics, run_chunks
 from gaitgen.sim.state import Start, initial_states
 from gaitgen.sim.task import Task
-from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.sim.trajectories import Recorder, Trajectories
 
 

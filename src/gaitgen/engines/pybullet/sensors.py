@@ -19,8 +19,8 @@ from __future__ import annotations
 import numpy as np
 
 from gaitgen.engines.pybullet.robot import PyBulletRobot, pb
-from gaitgen.sensing.state import state_keys
 from gaitgen.sensing.sensors import torso_angles
+from gaitgen.sensing.state import state_keys
 
 
 def _rotation(xyzw) -> np.ndarray:

@@ -13,9 +13,8 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 from gaitgen.progress import counted  # noqa: E402
-from gaitgen.storage import atomic_path  # noqa: E402
 from gaitgen.robots import RobotModel  # noqa: E402
-
+from gaitgen.storage import atomic_path  # noqa: E402
 
 VIDEO_FPS = 25
 
