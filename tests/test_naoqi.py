@@ -171,14 +171,14 @@ def test_closed_loop_deploy_walks_as_far_as_its_replay(fresh) -> None:
 
 
 def test_closed_loop_deploy_code_walks_a_simulated_nao_tick_by_tick() -> None:
-    """Deploy's per-tick code (its keys, `LiveGait`, the joints it sends) on naoqi-sim's physics
+    """Deploy's per-tick code (its job's keys, controller and joints) on naoqi-sim's physics
     (`SimNao`), stepped without wall time: the closed loop itself, free of the machine's load."""
     from gaitgen.playback.replay import replay
     from gaitgen.results import read_result
-    from gaitgen.robot.deploy import sensor_keys
-    from gaitgen.robot.live import LiveGait
-    from gaitgen.robot.plan import make_plan, sent_joints
-    from gaitgen.robot.simulator import SimNao
+    from gaitgen.naoqi.deploy import gait_job
+    from gaitgen.naoqi.plan import make_plan, sent_joints
+    from gaitgen.sensing.state import columns
+    from gaitgen.naoqi.simulator import SimNao
     from gaitgen.robots import load
 
     robot = load()
@@ -186,15 +186,16 @@ def test_closed_loop_deploy_code_walks_a_simulated_nao_tick_by_tick() -> None:
     metrics, _ = replay(result, 10.0)
     assert not metrics.fell[0]  # the shipped result walks its replay
     plan = make_plan(robot, result, 10.0)
-    keys, joints = sensor_keys(plan), sent_joints(result.gait)
+    job = gait_job(plan)
+    keys, joints = job.keys, sent_joints(result.gait)
     assert {"LAnkleRoll", "RHipRoll"} <= set(joints) - set(result.gait.joints)  # moved by its reflexes only
     assert keys[:2] == [f"Device/SubDeviceList/InertialSensor/Angle{a}/Sensor/Value" for a in "XY"] and FSR in keys
-    sim, gait = SimNao(robot), LiveGait(plan.result, robot, plan.config, tuple(keys))
+    sim, wanted = SimNao(robot), columns(tuple(keys), job.controller.keys)
     index, motors = [sim.sensors.index[k] for k in keys], robot.joint_ids(list(joints))
     roll = robot.joint_ids(["LAnkleRoll"])[0]
     x0, offset = float(sim.data.qpos[0]), 0.0
     for k in range(len(plan.commands)):
-        command = gait.command(k, sim.values[index])
+        command = job.controller(k, sim.values[index][None, wanted])[0]
         offset = max(offset, abs(float(command[roll] - robot.stand_ctrl[roll])))
         sim.set_angles(motors, command[motors], 1.0)
         sim.tick()
@@ -373,7 +374,7 @@ def test_deploy_refuses_a_robot_that_is_not_standing(fresh) -> None:
 
 
 def test_posture_fault_reads_tilt_and_feet() -> None:
-    from gaitgen.robot.deploy import posture_fault
+    from gaitgen.naoqi.deploy import posture_fault
 
     assert posture_fault(0.0, 0.17, 5.3, 5.3) is None  # naoqi-sim's stand pose leans 10 deg
     assert posture_fault(0.0, -0.01, 5.3, 5.3) is None  # crouched (after rest)

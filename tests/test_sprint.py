@@ -87,8 +87,8 @@ def test_the_schedule_is_set_params_on_the_running_oscillator_in_every_path(robo
 
 def test_deploy_s_plan_and_its_live_cpg_send_the_replay_s_commands(robot) -> None:
     from gaitgen.results import read_result
-    from gaitgen.robot.live import LiveGait
-    from gaitgen.robot.plan import make_plan
+    from gaitgen.naoqi.deploy import gait_job
+    from gaitgen.naoqi.plan import make_plan
 
     result = read_result("frontal-sprint")
     plan = make_plan(robot, result, 6.0)
@@ -98,8 +98,8 @@ def test_deploy_s_plan_and_its_live_cpg_send_the_replay_s_commands(robot) -> Non
         assert np.array_equal(plan.commands, evaluator.commands(result.genes[None])[0])
     finally:
         evaluator.close()
-    gait = LiveGait(plan.result, robot, plan.config, ())  # what deploy's loop runs, tick by tick
-    live = [gait.command(k, np.zeros(0)) for k in range(len(plan.commands))]
+    controller = gait_job(plan).controller  # what deploy's loop runs, tick by tick
+    live = [controller(k, None)[0] for k in range(len(plan.commands))]
     assert np.array_equal(np.array(live), plan.commands)
 
 

@@ -7,7 +7,7 @@ import os
 import select
 import sys
 
-from gaitgen.cli import drive, evolve, gaits, nao, playback, report, robot, robustness, transfer
+from gaitgen.cli import drive, evolve, gaits, model, naoqi, playback, report, robustness, transfer
 from gaitgen.cli.support import Parser
 from gaitgen.errors import Interrupted, UsageError
 
@@ -24,7 +24,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 # Every command group, in the order `gaitgen --help` lists them.
-COMMANDS = (robot, gaits, evolve, playback, drive, robustness, transfer, report, nao)
+COMMANDS = (model, gaits, evolve, playback, drive, robustness, transfer, report, naoqi)
 
 
 def main(argv: list[str] | None = None) -> int:

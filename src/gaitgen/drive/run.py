@@ -19,19 +19,18 @@ shipped now (a stored map would go stale without a word whenever a result is reg
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
 from gaitgen.control.gait import GaitController, command_chunks
-from gaitgen.control.steer import KNOBS, MORPH_S, POSTURE_S, STOP, Block, Driver, SpeedMap
+from gaitgen.control.steer import KNOBS, STOP, Block, Driver, SpeedMap
 from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.cpg import LimitCycle
 from gaitgen.drive.schedule import Segment, drive_commands
 from gaitgen.results import Result
 from gaitgen.robots import RobotModel
-from gaitgen.sensing.keys import inertial_key
 from gaitgen.sensing.posture import heading_track
 from gaitgen.sim.engine import Engine
 from gaitgen.sim.task import Task
@@ -61,38 +60,36 @@ class DriveRun:
         return [s.at for s in self.segments[1:]] + [self.seconds]
 
 
-class ScheduleSource:
-    """A Driver on its plan {tick: (command, speed)}, one servo vector a tick: what `gaitgen drive`
-    simulates and what `gaitgen deploy --schedule` sends a robot (`robot.deploy`'s tick source)."""
+class ScheduleController:
+    """A Driver on its plan {tick: (command, speed)}: a `Controller` (one row, open loop) that
+    `gaitgen drive` simulates and `gaitgen deploy --schedule` sends a robot."""
 
-    name, closed_loop, direction = "drive", False, np.array([1.0, 0.0])
-    keys = [inertial_key("AngleX"), inertial_key("AngleY")]  # the deploy's fall check; drive reads no sensor
+    rows, keys = 1, ()
 
     def __init__(self, robot: RobotModel, driver: Driver, plan: dict[int, tuple[str, float | None]],
                  seconds: float) -> None:
         self.robot, self.driver, self.plan = robot, driver, plan
         self.dt = robot.biped.physics.control_period
         self.ticks = int(round(seconds / self.dt))
-        self.stand, self.joints = robot.stand_ctrl.copy(), list(driver.joints)
+        self.joints = list(driver.joints)
 
     def summary(self) -> dict:
         """What it will do (a deploy's --dry-run)."""
         return {"schedule": [{"at": round(k * self.dt, 6), "command": c, "speed": v} for k, (c, v) in self.plan.items()],
                 "seconds": round(self.ticks * self.dt, 6), "joints": self.joints, "tick_s": self.dt}
 
-    def command(self, k: int, readings: np.ndarray | None = None) -> np.ndarray:
-        if k in self.plan:
-            self.driver.command(*self.plan[k])
-        return self.driver.step()
+    def __call__(self, tick: int, readings: np.ndarray | None = None) -> np.ndarray:
+        if tick in self.plan:
+            self.driver.command(*self.plan[tick])
+        return self.driver(tick, None)
 
     def stop(self) -> float:
         """`stop`: the posture to the stand pose, then the swing out; how long that takes (s)."""
-        self.driver.command(STOP)
-        return POSTURE_S + MORPH_S
+        return self.driver.stop()
 
 
 def schedule_source(robot: RobotModel, segments: tuple[Segment, ...], seconds: float, speeds: dict[str, SpeedMap],
-                    commands: Mapping[str, Result] | None = None) -> ScheduleSource:
+                    commands: Mapping[str, Result] | None = None) -> ScheduleController:
     """The schedule's source (of the shipped `commands` unless given); every speed is checked
     against its map before anything runs."""
     for segment in segments:
@@ -100,7 +97,7 @@ def schedule_source(robot: RobotModel, segments: tuple[Segment, ...], seconds: f
             speeds[segment.command].scale(segment.speed)  # refuses a speed outside the shipped range
     dt = robot.biped.physics.control_period
     plan = {int(round(s.at / dt)): (s.command, s.speed) for s in segments}
-    return ScheduleSource(robot, Driver(robot, blocks(commands or drive_commands()), speeds), plan, seconds)
+    return ScheduleController(robot, Driver(robot, blocks(commands or drive_commands()), speeds), plan, seconds)
 
 
 def blocks(commands: Mapping[str, Result]) -> dict[str, Block]:
@@ -113,19 +110,9 @@ def run_driver(robot: RobotModel, driver: Driver, plan: dict[int, tuple[str, flo
                keep_qpos: bool = False) -> Trajectories:
     """The driver given its plan {tick: (command, speed)}, its commands streamed into the engine chunk by chunk."""
     config = EpisodeConfig(episode_s=seconds, settle_s=0.0)  # the driver starts at the stand pose itself
-    per_chunk = config.chunk_steps(robot) // robot.control_substeps
-    source = ScheduleSource(robot, driver, plan, seconds)
-
-    def chunks() -> Iterator[np.ndarray]:
-        ticks = config.ticks(robot)
-        for t0 in range(0, ticks, per_chunk):
-            out = np.empty((1, min(per_chunk, ticks - t0), robot.model.nu))
-            for k in range(out.shape[1]):
-                out[0, k] = source.command(t0 + k)
-            yield out
-
+    chunks = command_chunks(robot, ScheduleController(robot, driver, plan, seconds), config)
     with Engine(robot, 1) as engine:
-        return engine.simulate(chunks(), config, Task.of(robot), keep_qpos=keep_qpos, population=1)
+        return engine.simulate(chunks, config, Task.of(robot), keep_qpos=keep_qpos, population=1)
 
 
 _MEASURED: dict[str, SpeedMap] = {}

@@ -6,7 +6,7 @@ after that is counted late; the sim catches up, and re-anchors after a stall of 
 What ALMotion asks for becomes, per motor:
 - `setAngles` / `changeAngles`: a goal and a speed (fraction x max speed); each tick the servo
   target moves toward the goal by at most speed x 10 ms;
-- `angleInterpolation`: a timed piecewise-linear path from the current command (a `Task`); a
+- `angleInterpolation`: a timed piecewise-linear path from the current command (a `MotionTask`); a
   later command for the same joint takes that joint out of the task;
 - every servo target is clipped to the joint's range and slewed at most max speed x 10 ms per
   tick (the robot's limits);
@@ -47,7 +47,7 @@ CROUCH = {"LHipPitch": -0.9, "RHipPitch": -0.9, "LKneePitch": 2.1, "RKneePitch":
 
 
 @dataclass
-class Task:
+class MotionTask:
     """A timed path for some motors (angleInterpolation, wakeUp, rest); done when all are."""
 
     start_s: float
@@ -79,7 +79,7 @@ class SimNao:
         for joint, angle in CROUCH.items():
             self.crouch[robot.joint_names.index(joint)] = angle
         self.crouch = np.clip(self.crouch, robot.ctrl_low, robot.ctrl_high)
-        self.tasks: list[Task] = []
+        self.tasks: list[MotionTask] = []
         self.lock = threading.Lock()
         self.ticks = self.late_ticks = self.resyncs = 0
         self.worst_lateness_s = self.worst_at_s = 0.0
@@ -110,7 +110,7 @@ class SimNao:
         self.speed[motors] = float(np.clip(fraction, 0.0, 1.0)) * self.max_step[motors]
 
     def interpolate(self, motors: np.ndarray, angle_lists: list[np.ndarray], time_lists: list[np.ndarray],
-                    absolute: bool, on_done: Callable[[], None] | None = None) -> Task:
+                    absolute: bool, on_done: Callable[[], None] | None = None) -> MotionTask:
         self._release(motors)
         paths = {}
         for motor, angles, times in zip(motors, angle_lists, time_lists):
@@ -118,11 +118,11 @@ class SimNao:
             target = angles if absolute else start + np.cumsum(angles)
             target = np.clip(target, self.robot.ctrl_low[motor], self.robot.ctrl_high[motor])
             paths[int(motor)] = (np.concatenate([[0.0], times]), np.concatenate([[start], target]))
-        task = Task(self.time_s, paths, on_done)
+        task = MotionTask(self.time_s, paths, on_done)
         self.tasks.append(task)
         return task
 
-    def pose_task(self, pose: np.ndarray, seconds: float, on_done: Callable[[], None] | None = None) -> Task:
+    def pose_task(self, pose: np.ndarray, seconds: float, on_done: Callable[[], None] | None = None) -> MotionTask:
         motors = np.arange(self.model.nu)
         return self.interpolate(motors, [np.array([a]) for a in pose], [np.array([seconds])] * len(motors),
                                 True, on_done)

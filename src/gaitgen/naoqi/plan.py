@@ -14,11 +14,11 @@ the same way and the gait was evolved with it.
 
 A gait with a [sprint] table runs on its tau schedule over the plan's seconds (`plan.config`,
 `Result.episode`): the plan's commands and checks are made on it, and so is the live CPG of a
-deploy (`live.LiveGait`).
+deploy (`Result.controller`).
 
 A closed-loop gait (a [feedback] table) is planned and checked on its open-loop part, the CPG
 without its feedback: what its sensors will add (the contact pull, the reflex offsets) is only
-known live. `feedback_keys` are the ALMemory keys its feedback reads; `sent_joints` the joints a
+known live. Its `feedback_keys` are the ALMemory keys its feedback reads (`control.gait.reading_keys`); `sent_joints` the joints a
 deploy commands each tick (the gait's, then those only its reflexes move).
 """
 
@@ -34,7 +34,7 @@ from gaitgen.errors import UsageError
 from gaitgen.results import Result
 from gaitgen.robots import RobotModel
 from gaitgen.control.shaping import cpg_targets
-from gaitgen.control.gait import open_loop_commands
+from gaitgen.control.gait import open_loop_commands, reading_keys
 from gaitgen.sensing.keys import fsr_key, inertial_key
 from gaitgen.control.timeline import EpisodeConfig, blend_weight
 
@@ -73,7 +73,7 @@ class Plan:
                              for j, i in zip(self.joints, ids)},
             "stand_pose": dict(zip(robot.joint_names, self.stand.tolist())),
             "first_second": [[round(float(v), 5) for v in row] for row in first],
-            "closed_loop": self.result.gait.closed_loop, "feedback_keys": list(feedback_keys(self.result.gait)),
+            "closed_loop": self.result.gait.closed_loop, "feedback_keys": list(reading_keys(self.result.gait)),
         }
 
 
@@ -84,14 +84,6 @@ def make_plan(robot: RobotModel, result: Result, seconds: float) -> Plan:
         open_loop_commands(robot, ids, result.cpg(), config)[0]  # the feedback's part is only known live
     check_stream(robot, _wanted(robot, result, config, ids), commands, [(0, str(result.path))], -config.settle_s)
     return Plan(robot, result, seconds, config, commands, tuple(result.gait.joints), ids)
-
-
-def feedback_keys(gait) -> tuple[str, ...]:
-    """The ALMemory keys a gait's feedback reads (`control.feedback.GaitFeedback`); () for an open-loop gait."""
-    keys = [inertial_key(reflex.signal) for reflex in gait.reflexes]
-    if gait.contact is not None:
-        keys += [fsr_key("LFoot", "TotalWeight"), fsr_key("RFoot", "TotalWeight")]
-    return tuple(dict.fromkeys(keys))
 
 
 def sent_joints(gait) -> tuple[str, ...]:

@@ -23,12 +23,12 @@ def _need_qi() -> None:
 
 
 def cmd_naoqi_sim(args: argparse.Namespace) -> None:
-    from gaitgen.robot.names import check_url
+    from gaitgen.naoqi.names import check_url
 
     check_url(args.listen)
     _need_qi()
-    from gaitgen.robot.qilog import stdout_to_stderr
-    from gaitgen.robot.services import serve
+    from gaitgen.naoqi.qilog import stdout_to_stderr
+    from gaitgen.naoqi.services import serve
     from gaitgen.robots import load
 
     stdout_to_stderr()  # libqi's log lines: stderr
@@ -65,7 +65,7 @@ def _add_naoqi_sim(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_deploy(args: argparse.Namespace) -> None:
-    from gaitgen.robot.plan import make_plan, print_plan
+    from gaitgen.naoqi.plan import make_plan, print_plan
     from gaitgen.results import read_result
     from gaitgen.robots import load
 
@@ -87,13 +87,14 @@ def cmd_deploy(args: argparse.Namespace) -> None:
         return
     _need_qi()
     from gaitgen.errors import Interrupted
-    from gaitgen.robot.deploy import deploy
-    from gaitgen.robot.link import RobotLost
-    from gaitgen.robot.qilog import stdout_to_stderr
+    from gaitgen.naoqi.deploy import deploy, gait_job
+    from gaitgen.naoqi.schedule import schedule_job
+    from gaitgen.naoqi.link import RobotLost
+    from gaitgen.naoqi.qilog import stdout_to_stderr
 
     stdout_to_stderr()  # libqi's log lines (QI_LOG_LEVEL): stderr
     try:
-        summary = deploy(plan, args.url, args.timeout)
+        summary = deploy(schedule_job(plan) if args.schedule is not None else gait_job(plan), args.url, args.timeout)
     except RobotLost as lost:
         print(f"error: {lost}", file=sys.stderr)
         raise SystemExit(1) from None
@@ -115,10 +116,10 @@ def cmd_deploy(args: argparse.Namespace) -> None:
 
 def _schedule_plan(robot, args: argparse.Namespace):
     """A `gaitgen drive` schedule as deploy's tick source: the same Driver `drive` simulates, its whole
-    stream checked as a result's plan is (`robot.schedule`)."""
+    stream checked as a result's plan is (`naoqi.schedule`)."""
     from gaitgen.drive.run import shipped_speed_maps
     from gaitgen.drive.schedule import check_length, default_seconds
-    from gaitgen.robot.schedule import schedule_plan
+    from gaitgen.naoqi.schedule import schedule_plan
 
     segments = args.schedule
     seconds = args.seconds if args.seconds is not None else default_seconds(segments)

@@ -2,17 +2,17 @@
 
 1. Before any motion call: the plan (`plan.check_stream` on the whole stream: every command in
    range and speed, none clipped; a closed-loop gait's open-loop part; a drive schedule's stream,
-   `robot.schedule`); the robot's "Body" has every joint the run commands; ALMemory serves the
+   `naoqi.schedule`); the robot's "Body" has every joint the run commands; ALMemory serves the
    torso angles the fall check reads, the feet's FSR totals and every key a closed-loop gait's
    feedback reads; the robot stands (torso within 20 deg of upright, 40 % of its mass on its feet),
    since wakeUp would stand a fallen robot up by force. A refusal is a UsageError (exit 2) and
    nothing has been sent to ALMotion but getBodyNames.
 2. wakeUp, then the plan's first command (the gait's stand pose, all joints) over 2 s by
    angleInterpolation.
-3. The CPG live, tick by tick at 10 ms of wall time (`live.LiveGait`): one ALMemory getListData
-   of AngleX/AngleY and, for a closed-loop gait, of the keys its feedback reads, whose readings
-   go through the simulation's own feedback code (`control.feedback.GaitFeedback`: the contact pull
-   as the CPG's input s, the reflexes' command offsets); `CommandShaper` shapes the command (an
+3. The job's `Controller` live, tick by tick at 10 ms of wall time (a result's is
+   `Result.controller`, as in simulation): one ALMemory getListData of AngleX/AngleY and the keys
+   the controller reads (a closed-loop gait's feedback: `control.feedback.GaitFeedback`, the contact
+   pull as the CPG's input s, the reflexes' command offsets); `CommandShaper` shapes the command (an
    open-loop gait's are the plan's while nothing stops it); setAngles(the gait's joints and those
    its reflexes move, command, 1.0) without waiting (each command is within one tick's max-speed
    step of the last, so fraction 1.0 reaches it in a tick). A tick whose start is over 5 ms late
@@ -31,21 +31,22 @@ from __future__ import annotations
 
 import signal
 import time
+from dataclasses import dataclass
 from typing import Any
 
 import mujoco
 import numpy as np
 
+from gaitgen.control.base import Controller
 from gaitgen.errors import UsageError
-from gaitgen.robot.link import Link, RobotLost, RobotRefused
-from gaitgen.robot.live import LiveGait
-from gaitgen.robot.plan import Plan, feedback_keys, sent_joints
+from gaitgen.naoqi.link import QiLink, RobotLost, RobotRefused
+from gaitgen.naoqi.plan import Plan, sent_joints
 from gaitgen.robots import RobotModel
 from gaitgen.sensing.posture import FALL_TILT_RAD
 from gaitgen.sensing.keys import fsr_key, inertial_key
+from gaitgen.sensing.state import columns
 
 STAND_S = 2.0
-FADE_S = 1.0
 WAKE_WAIT_S, REST_WAIT_S = 10.0, 10.0  # what wakeUp / rest may take on top of the call timeout
 LATE_S = 0.005
 ANGLES = [inertial_key("AngleX"), inertial_key("AngleY")]
@@ -54,32 +55,38 @@ UPRIGHT_TILT_RAD = np.deg2rad(20.0)  # naoqi-sim reads 10 deg standing (its stan
 ON_FEET_SHARE = 0.4  # of its mass on its feet: standing and crouched read all of it; lifted or sitting, little
 
 
-def sensor_keys(plan: Plan) -> list[str]:
-    """What each tick reads from ALMemory: the torso angles (the fall check), then the feedback's other keys."""
-    return ANGLES + [key for key in feedback_keys(plan.result.gait) if key not in ANGLES]
+@dataclass
+class Job:
+    """What a deploy runs: a `Controller` (one row), the joints it sends, how many ticks, the pose it
+    starts from and the direction its distance is measured along."""
+
+    name: str
+    robot: RobotModel
+    controller: Controller
+    joints: list[str]
+    ticks: int
+    stand: np.ndarray
+    direction: np.ndarray
+    closed_loop: bool = False
+
+    @property
+    def dt(self) -> float:
+        return self.robot.biped.physics.control_period
+
+    @property
+    def keys(self) -> list[str]:
+        """What each tick reads from ALMemory: the torso angles (the fall check), then the controller's other keys."""
+        return ANGLES + [key for key in self.controller.keys if key not in ANGLES]
 
 
-class GaitSource:
-    """A result's gait, tick by tick (`live.LiveGait`): what a deploy of RESULT.json sends."""
-
-    def __init__(self, plan: Plan) -> None:
-        gait = plan.result.gait
-        self.name, self.closed_loop, self.direction = gait.name, gait.closed_loop, gait.target_direction
-        self.robot, self.dt, self.ticks, self.stand = plan.robot, plan.dt, len(plan.commands), plan.stand
-        self.keys, self.joints = sensor_keys(plan), list(sent_joints(gait))
-        self.live = LiveGait(plan.result, plan.robot, plan.config, tuple(self.keys))
-        self.kind = plan.result.oscillator
-
-    def command(self, k: int, readings: np.ndarray) -> np.ndarray:
-        return self.live.command(k, readings)
-
-    def stop(self) -> float:
-        """Start the soft stop; how long it takes (s)."""
-        fade_out(self.live.cpg, self.kind)
-        return FADE_S
+def gait_job(plan: Plan) -> Job:
+    """A result's plan as a deploy: its controller (`Result.controller`), live from the plan's first tick."""
+    gait = plan.result.gait
+    return Job(gait.name, plan.robot, plan.result.controller(plan.robot, plan.config), list(sent_joints(gait)),
+               len(plan.commands), plan.stand, gait.target_direction, gait.closed_loop)
 
 
-def check_robot(link: Link, plan: GaitSource) -> None:
+def check_robot(link: QiLink, plan: Job) -> None:
     """The pre-motion checks that need the robot (no motion call but getBodyNames): its joints, the
     ALMemory keys the run reads, and that it stands (`check_standing`)."""
     try:
@@ -104,7 +111,7 @@ def check_robot(link: Link, plan: GaitSource) -> None:
     check_standing(link.url, plan.robot, dict(zip(keys, readings)))
 
 
-def _readers(plan: GaitSource, keys: list[str]) -> str:
+def _readers(plan: Job, keys: list[str]) -> str:
     """Who reads these keys, as the end of a sentence ("the fall check and the stand check read")."""
     who = [f"gait {plan.name}'s feedback"] if set(keys) & set(plan.keys[len(ANGLES):]) else []
     who += ["the fall check"] if set(keys) & set(ANGLES) else []
@@ -133,7 +140,7 @@ def posture_fault(roll: float, pitch: float, feet_kg: float, mass_kg: float) -> 
     return None
 
 
-def _served(link: Link, key: str) -> bool:
+def _served(link: QiLink, key: str) -> bool:
     try:
         return isinstance(link.call(link.memory, "getData", key), (int, float))
     except RobotRefused:
@@ -143,14 +150,6 @@ def _served(link: Link, key: str) -> bool:
 def tilt(roll: float, pitch: float) -> float:
     """Torso tilt from the vertical, from the IMU's AngleX (roll) and AngleY (pitch)."""
     return float(np.arccos(np.clip(np.cos(roll) * np.cos(pitch), -1.0, 1.0)))
-
-
-def fade_out(cpg: Any, kind: str) -> None:
-    """Amplitudes to zero along the CPG's own smooth path (no jump in its output)."""
-    if kind == "limit-cycle":
-        cpg.set_params(energy=np.zeros(cpg.shape) + cpg.MIN_ENERGY)
-    else:
-        cpg.set_params(amplitude=0.0)
 
 
 class _Signals:
@@ -169,11 +168,9 @@ class _Signals:
             signal.signal(sg, handler)
 
 
-def deploy(plan: Plan | Any, url: str, timeout: float) -> dict[str, Any]:
-    """Deploy a result's plan, or a tick source with the same few attributes (`GaitSource`'s: a
-    `gaitgen drive` schedule's is `control.steer.ScheduleSource`)."""
-    plan = GaitSource(plan) if isinstance(plan, Plan) else plan
-    link = Link(url, timeout)
+def deploy(plan: Job, url: str, timeout: float) -> dict[str, Any]:
+    """Deploy a job (`gait_job` of a result's plan, `naoqi.schedule.schedule_job` of a drive schedule)."""
+    link = QiLink(url, timeout)
     try:
         check_robot(link, plan)
         with _Signals() as signals:
@@ -184,7 +181,7 @@ def deploy(plan: Plan | Any, url: str, timeout: float) -> dict[str, Any]:
         link.close()
 
 
-def _run(link: Link, plan: GaitSource, signals: _Signals) -> dict[str, Any]:
+def _run(link: QiLink, plan: Job, signals: _Signals) -> dict[str, Any]:
     motion, robot = link.motion, plan.robot
     summary: dict[str, Any] = {"url": link.url, "gait": plan.name, "distance_m": 0.0, "seconds": 0.0,
                                "fell": False, "stopped_by": None, "ticks": 0, "late_ticks": 0,
@@ -200,6 +197,7 @@ def _run(link: Link, plan: GaitSource, signals: _Signals) -> dict[str, Any]:
         return summary
     start = link.call(motion, "getRobotPosition", True)
     keys, joints = plan.keys, plan.joints
+    wanted = columns(tuple(keys), plan.controller.keys)
     sent = robot.joint_ids(joints)
     dt, ticks = plan.dt, plan.ticks
     pending, fade_end, worst, late = None, None, 0.0, 0
@@ -217,7 +215,7 @@ def _run(link: Link, plan: GaitSource, signals: _Signals) -> dict[str, Any]:
             summary["stopped_by"] = "signal" if signals.count else "time"
             summary["distance_m"] = _distance(link, plan, start)
             summary["seconds"] = round(now - t0, 3)
-            fade_end = k + int(round(plan.stop() / dt))
+            fade_end = k + int(round(plan.controller.stop() / dt))
         if fade_end is not None and (k >= fade_end or signals.count > 1):
             break
         readings = np.array(link.call(link.memory, "getListData", keys), dtype=float)
@@ -225,7 +223,7 @@ def _run(link: Link, plan: GaitSource, signals: _Signals) -> dict[str, Any]:
             summary.update(fell=True, stopped_by="fall", seconds=round(time.perf_counter() - t0, 3))
             summary["distance_m"] = _distance(link, plan, start)
             break
-        command = plan.command(k, readings)[sent]
+        command = plan.controller(k, readings[None, wanted] if wanted.size else None)[0][sent]
         if pending is not None:
             link.wait(pending, "setAngles")
         pending = link.send(motion, "setAngles", joints, [float(v) for v in command], 1.0)
@@ -238,7 +236,7 @@ def _run(link: Link, plan: GaitSource, signals: _Signals) -> dict[str, Any]:
     return summary
 
 
-def _distance(link: Link, plan: GaitSource, start: list[float]) -> float:
+def _distance(link: QiLink, plan: Job, start: list[float]) -> float:
     x, y, _ = link.call(link.motion, "getRobotPosition", True)
     theta = start[2]
     direction = plan.direction

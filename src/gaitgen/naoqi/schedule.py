@@ -1,7 +1,7 @@
 """`gaitgen deploy --schedule`: a drive schedule's whole command stream, checked as a result's is.
 
 The Driver reads no sensor, so the stream a deploy will send is known up front: the schedule's
-ticks, then the soft stop at its end (`ScheduleSource.stop`). A probe source runs it all and
+ticks, then the soft stop at its end (`ScheduleController.stop`). A probe controller runs it all and
 `plan.check_stream` (the same refusal as `deploy RESULT`) sees what the CPG asked for before the
 shaper's clip and what would be sent; the deploy then gets a fresh source, which, deterministic,
 sends exactly the stream that was checked.
@@ -14,11 +14,12 @@ from typing import Any
 
 import numpy as np
 
-from gaitgen.drive.run import ScheduleSource, schedule_source
+from gaitgen.drive.run import ScheduleController, schedule_source
 from gaitgen.drive.schedule import Segment, drive_commands
 from gaitgen.control.steer import SpeedMap
 from gaitgen.results import Result
-from gaitgen.robot.plan import check_stream
+from gaitgen.naoqi.deploy import Job
+from gaitgen.naoqi.plan import check_stream
 from gaitgen.robots import RobotModel
 
 
@@ -36,15 +37,15 @@ class _Asked:
         return self._robot.limit_targets(targets, previous)
 
 
-def stream(source: ScheduleSource) -> tuple[np.ndarray, np.ndarray]:
+def stream(source: ScheduleController) -> tuple[np.ndarray, np.ndarray]:
     """What `source` would send a robot to the end of its soft stop: (wanted, commands), (ticks, nu) each.
 
     Reaches into the Driver's CommandShaper (`_shaper`): it has no public hook for its unclipped input."""
     asked = _Asked(source.robot)
     source.driver._shaper.robot = asked
-    commands = [source.command(k) for k in range(source.ticks)]
+    commands = [source(k, None)[0] for k in range(source.ticks)]
     stop_ticks = int(round(source.stop() / source.dt))  # as deploy's loop: stop at the last tick, then its length
-    commands += [source.command(k) for k in range(source.ticks, source.ticks + stop_ticks)]
+    commands += [source(k, None)[0] for k in range(source.ticks, source.ticks + stop_ticks)]
     return np.array(asked.rows), np.array(commands)
 
 
@@ -56,10 +57,17 @@ def spans(segments: tuple[Segment, ...], dt: float, commands: Mapping[str, Resul
 
 
 def schedule_plan(robot: RobotModel, segments: tuple[Segment, ...], seconds: float, speeds: dict[str, SpeedMap],
-                  commands: Mapping[str, Result] | None = None) -> ScheduleSource:
-    """The schedule's source for a deploy, once its whole stream has passed `check_stream` (refused: UsageError)."""
+                  commands: Mapping[str, Result] | None = None) -> ScheduleController:
+    """The schedule's controller for a deploy, once its whole stream has passed `check_stream` (refused: UsageError)."""
     commands = commands or drive_commands()
     probe = schedule_source(robot, segments, seconds, speeds, commands)
     wanted, sent = stream(probe)
     check_stream(robot, wanted, sent, spans(segments, probe.dt, commands, probe.ticks))
     return schedule_source(robot, segments, seconds, speeds, commands)
+
+
+def schedule_job(controller: ScheduleController) -> Job:
+    """A checked schedule as a deploy: the Driver's joints, from the stand pose, distance measured forward."""
+    robot = controller.robot
+    return Job("drive", robot, controller, list(controller.joints), controller.ticks, robot.stand_ctrl.copy(),
+               np.array([1.0, 0.0]))

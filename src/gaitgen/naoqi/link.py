@@ -14,7 +14,7 @@ from typing import Any
 import qi
 
 from gaitgen.errors import UsageError
-from gaitgen.robot.qilog import quiet
+from gaitgen.naoqi.qilog import quiet
 
 _LOST = ("Socket is not connected", "Session closed", "Session not connected", "disconnected")
 
@@ -27,7 +27,7 @@ class RobotRefused(Exception):
     """The robot answered the call with an error."""
 
 
-class Link:
+class QiLink:
     def __init__(self, url: str, timeout: float) -> None:
         quiet()
         self.url, self.timeout = url, timeout

@@ -28,9 +28,9 @@ import qi
 
 from gaitgen.errors import UsageError
 from gaitgen.sim.render import VIDEO_FPS, frame_stride, frames, save_video
-from gaitgen.robot.names import BodyNames, NaoqiError, check_url, plain, values
-from gaitgen.robot.qilog import quiet
-from gaitgen.robot.simulator import SimNao
+from gaitgen.naoqi.names import BodyNames, NaoqiError, check_url, plain, values
+from gaitgen.naoqi.qilog import quiet
+from gaitgen.naoqi.simulator import SimNao
 from gaitgen.robots import RobotModel
 from gaitgen.sensing.keys import FALL_KEY
 
