@@ -113,3 +113,20 @@ def test_replay_trials_reports_survived_and_speed_median_and_minimum(capsys) -> 
     assert out["speed_min_mps"] <= out["speed_median_mps"]
     assert main(["replay", str(KNIFE), "--trials", "0"]) == 2
     assert "--trials" in capsys.readouterr().err
+
+
+def test_a_validation_continues_its_generation_s_perturbed_start_as_a_fresh_run_would(robot) -> None:
+    result = read_result(WALK)
+    evaluator = Evaluator(robot, result.gait, result.oscillator, result.episode(2.0), workers=2)
+    try:
+        world = trial_worlds(1, [3], warm_last=False)[0]
+        evaluator.worlds = (world,)
+        genes = np.stack([result.genes, np.clip(result.genes * 0.9, 0, 1)])
+        evaluator(genes)
+        continued = evaluator.validate(0, 5.0)
+        config = result.episode(5.0)
+        fresh = evaluator.score(evaluator.in_each(genes[:1], (world,), config))
+        assert continued.row(0) == fresh.row(0)
+        assert continued.row(0) != evaluator.nominal(result.genes, 5.0).row(0)  # another start, other numbers
+    finally:
+        evaluator.close()

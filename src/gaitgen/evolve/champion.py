@@ -3,7 +3,8 @@
 Generation bests are ranked (by their score in held-out worlds where the run chose there, then by
 their validation fitness) and the first that passes the checks is the champion:
 
-- its validation (the nominal 30 s) did not fall;
+- its validation (30 s on the nominal floor from its generation's start) did not fall, nor do
+  the same 30 s from the exact stand keyframe (`nominal`: what a replay of the result shows);
 - it survives `TRIALS` perturbed starts over the validation episode (`sim.trials`: joint angles
   off by 1e-4 rad, one with the solver's warm start kept): a walk that lives on one numerical
   trajectory only is no walk;
@@ -55,6 +56,10 @@ def checker(evaluator, seed: int, validate_s: float, final: bool) -> Callable[[E
                                        [seed, entry["generation"], TRIAL_KEY])
             entry["trials"] = summary(metrics)
         if not passed(entry["trials"]):
+            return False
+        if "nominal" not in entry:  # from the exact keyframe: what a replay of the result shows
+            entry["nominal"] = evaluator.nominal(np.asarray(entry["genes"]), validate_s).row(0)
+        if entry["nominal"]["fell"]:
             return False
         if not final:
             return True

@@ -161,14 +161,15 @@ def _generations(config: RunConfig, gait: Gait, genome: Genome, episode: Episode
                            checker(evaluator, config.seed, config.validate_s, final=True))
     if done == config.generations:
         _plot(history, out / "plots" / "fitness.png", config)
+    validation = champion.get("nominal", champion["validation"])  # the result file's: from the exact keyframe
     return {
         "best_fitness": champion["metrics"]["fitness"],
-        "best_validated_fitness": champion["validation"]["fitness"],
-        "validation_speed_mps": champion["validation"]["speed_mps"],
-        "validation_yaw_rate_rps": champion["validation"]["yaw_rate_rps"],
+        "best_validated_fitness": validation["fitness"],
+        "validation_speed_mps": validation["speed_mps"],
+        "validation_yaw_rate_rps": validation["yaw_rate_rps"],
         "turning": bool(gait.turn),
-        "validation_fell": champion["validation"]["fell"],
-        "validation_fall_time_s": champion["validation"]["fall_time_s"],
+        "validation_fell": validation["fell"],
+        "validation_fall_time_s": validation["fall_time_s"],
         "champion_generation": champion["generation"],
         "trials": champion.get("final_trials", champion.get("trials")),
         "long_episode": champion.get("long"),
@@ -205,7 +206,7 @@ def _write_best(config: RunConfig, gait: Gait, genome: Genome, episode: EpisodeC
     holdout = {"worlds": HOLDOUT_WORLDS, "fitness": champion["holdout"]} if "holdout" in champion else None
     write_result(out / "best.json", result_data(
         gait=gait, genome=genome, genes=np.asarray(champion["genes"]), run=run, generation=champion["generation"],
-        metrics=champion["metrics"], validation=champion["validation"], episode=episode,
+        metrics=champion["metrics"], validation=champion.get("nominal", champion["validation"]), episode=episode,
         validation_s=config.validate_s, holdout=holdout, trials=champion.get("final_trials", champion.get("trials")), long=champion.get("long")))
     return champion
 

@@ -130,15 +130,13 @@ class RayEvaluator:
         return merge([metrics for metrics, _ in results])
 
     def validate(self, index: int, episode_s: float) -> Metrics:
-        """Candidate `index` of the last call over a longer episode, simulated in one task from t = 0.
-
-        (The local `Evaluator` continues the stored episode instead; both give the same numbers,
-        but a worker's trajectories stay on its node.)
-        """
+        """Candidate `index` of the last call over a longer episode in the call's first world, simulated
+        in one task from t = 0 (the local `Evaluator` continues the stored episode instead where it
+        can; both give the same numbers, but a worker's trajectories stay on its node)."""
         if self._last is None:
             raise RuntimeError("validate() before any evaluation")
         genes, config = self._last
-        worlds, self.worlds = self.worlds, ()  # validation: the nominal world
+        worlds, self.worlds = self.worlds, self.worlds[:1]
         try:
             return self(genes[index : index + 1], dataclasses.replace(config, episode_s=episode_s))
         finally:

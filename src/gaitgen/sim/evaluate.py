@@ -140,20 +140,21 @@ class Evaluator:
         return self.score(self.in_each(np.atleast_2d(genes)[:1], (World(),), config))
 
     def validate(self, index: int, episode_s: float) -> Metrics:
-        """Candidate `index` of the last call, its episode continued to `episode_s` seconds in the
-        nominal world (the world a replay and a deploy see)."""
+        """Candidate `index` of the last call over `episode_s` seconds in the first world of the call
+        (the nominal floor, from the generation's start: the exact keyframe when the call had no
+        worlds), its training episode continued where that is the same physics (open loop, one world
+        with nothing but a start of its own, no tau schedule, no fall yet), else run again."""
         if self._last is None:
             raise RuntimeError("validate() before any evaluation")
         genes, config, earlier = self._last
         longer = dataclasses.replace(config, episode_s=episode_s)
         row = earlier.rows(np.array([index]))
-        if (row.fall_step[0] >= 0 or episode_s < config.episode_s or self.gait.closed_loop or config.tau_factors
-                or self.worlds):  # (the training episodes were not the nominal world's)
-            worlds, self.worlds = self.worlds, ()  # run again
-            try:
+        first = self.worlds[0] if self.worlds else World()
+        plain = dataclasses.replace(first, start=None) == World() and len(self.worlds) <= 1
+        if row.fall_step[0] >= 0 or episode_s < config.episode_s or self.gait.closed_loop or config.tau_factors or not plain:
+            if not self.worlds:
                 return self(genes[index : index + 1], longer)
-            finally:
-                self.worlds = worlds
+            return self.score(self.in_each(genes[index : index + 1], (first,), longer))
         start_tick = int(row.chunk_step[0]) // self.robot.control_substeps
         traj = self.engine.simulate(self._command_chunks(genes[index : index + 1], longer, start_tick), longer, self.task,
                                     population=1, resume=row)
