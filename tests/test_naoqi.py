@@ -173,13 +173,13 @@ def test_closed_loop_deploy_walks_as_far_as_its_replay(fresh) -> None:
 def test_closed_loop_deploy_code_walks_a_simulated_nao_tick_by_tick() -> None:
     """Deploy's per-tick code (its job's keys, controller and joints) on naoqi-sim's physics
     (`SimNao`), stepped without wall time: the closed loop itself, free of the machine's load."""
-    from gaitgen.playback.replay import replay
-    from gaitgen.results import read_result
     from gaitgen.naoqi.deploy import gait_job
     from gaitgen.naoqi.plan import make_plan, sent_joints
-    from gaitgen.sensing.state import columns
     from gaitgen.naoqi.simulator import SimNao
+    from gaitgen.playback.replay import replay
+    from gaitgen.results import read_result
     from gaitgen.robots import load
+    from gaitgen.sensing.state import columns
 
     robot = load()
     result = read_result("frontal-feedback")

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from gaitgen.cli import main
-from gaitgen.playback.race import load_lane, race, video_frames
+from gaitgen.playback.race import load_lane, race
+from gaitgen.playback.race_media import video_frames
 from gaitgen.playback.replay import replay_commands, tick_table
 from gaitgen.results import read_result
 from gaitgen.sim.render import draw_text, frames

@@ -162,3 +162,17 @@ def test_a_lateral_lane_scores_as_its_replay(robot, tmp_path):
     raced = race(robot, [load_lane(robot, path, seconds), load_lane(robot, KEYFRAME_WALK, seconds)], seconds)
     assert gait.heading_weight > 0 and abs(alone.heading_change_rad[0]) > 1e-3  # the weight matters here
     assert raced.metrics[0].fitness[0] == pytest.approx(alone.fitness[0], abs=TOLERANCE_M)
+
+
+def test_a_closed_loop_result_races_against_an_open_loop_one(robot, walk_result):
+    """A lane's controller may read its robot's sensors: frontal-feedback (reflexes and a contact pull)
+    beside the open-loop test walk, each as its own replay."""
+    seconds = 5.0
+    lanes = [load_lane(robot, Path("frontal-feedback"), seconds), load_lane(robot, walk_result, seconds)]
+    assert lanes[0].controller.keys and not lanes[1].controller.keys
+    result = race(robot, lanes, seconds)
+    for name, metrics in zip(("frontal-feedback", str(walk_result)), result.metrics):
+        alone, _ = replay(load_result(name), seconds)
+        assert metrics.fell[0] == alone.fell[0] == False  # noqa: E712
+        assert abs(metrics.distance_m[0] - alone.distance_m[0]) < TOLERANCE_M, name
+    assert result.metrics[0].distance_m[0] > 1.5  # it walked: about 0.45 m/s

@@ -86,9 +86,9 @@ def test_the_schedule_is_set_params_on_the_running_oscillator_in_every_path(robo
 
 
 def test_deploy_s_plan_and_its_live_cpg_send_the_replay_s_commands(robot) -> None:
-    from gaitgen.results import read_result
     from gaitgen.naoqi.deploy import gait_job
     from gaitgen.naoqi.plan import make_plan
+    from gaitgen.results import read_result
 
     result = read_result("frontal-sprint")
     plan = make_plan(robot, result, 6.0)

@@ -88,9 +88,9 @@ def cmd_deploy(args: argparse.Namespace) -> None:
     _need_qi()
     from gaitgen.errors import Interrupted
     from gaitgen.naoqi.deploy import deploy, gait_job
-    from gaitgen.naoqi.schedule import schedule_job
     from gaitgen.naoqi.link import RobotLost
     from gaitgen.naoqi.qilog import stdout_to_stderr
+    from gaitgen.naoqi.schedule import schedule_job
 
     stdout_to_stderr()  # libqi's log lines (QI_LOG_LEVEL): stderr
     try:

@@ -94,7 +94,8 @@ def _add_replay(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_race(args: argparse.Namespace) -> None:
-    from gaitgen.playback.race import load_lane, race, save_plot, unique_names, video_frames
+    from gaitgen.playback.race import load_lane, race, unique_names
+    from gaitgen.playback.race_media import save_plot, video_frames
     from gaitgen.robots import load
     from gaitgen.robots.scene import LANE_SPACING
     from gaitgen.sim.render import VIDEO_FPS, save_video

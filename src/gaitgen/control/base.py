@@ -38,3 +38,19 @@ class Controller(Protocol):
 
 def open_loop(controller: Controller) -> bool:
     return not controller.keys
+
+
+class CommandTable:
+    """Servo commands fixed ahead, (ticks, nu), as a one-row open-loop `Controller` (a keyframe
+    motion, a recorded run): tick k sends row k, the last row after the end."""
+
+    rows, keys = 1, ()
+
+    def __init__(self, commands: np.ndarray) -> None:
+        self.commands = np.asarray(commands, dtype=float)
+
+    def __call__(self, tick: int, readings: np.ndarray | None = None) -> np.ndarray:
+        return self.commands[min(tick, len(self.commands) - 1)][None]
+
+    def stop(self) -> float:
+        return 0.0

@@ -42,8 +42,8 @@ from gaitgen.errors import UsageError
 from gaitgen.naoqi.link import QiLink, RobotLost, RobotRefused
 from gaitgen.naoqi.plan import Plan, sent_joints
 from gaitgen.robots import RobotModel
-from gaitgen.sensing.posture import FALL_TILT_RAD
 from gaitgen.sensing.keys import fsr_key, inertial_key
+from gaitgen.sensing.posture import FALL_TILT_RAD
 from gaitgen.sensing.state import columns
 
 STAND_S = 2.0

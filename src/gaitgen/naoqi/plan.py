@@ -30,13 +30,12 @@ from typing import Any
 
 import numpy as np
 
+from gaitgen.control.gait import open_loop_commands, reading_keys
+from gaitgen.control.shaping import cpg_targets
+from gaitgen.control.timeline import EpisodeConfig, blend_weight
 from gaitgen.errors import UsageError
 from gaitgen.results import Result
 from gaitgen.robots import RobotModel
-from gaitgen.control.shaping import cpg_targets
-from gaitgen.control.gait import open_loop_commands, reading_keys
-from gaitgen.sensing.keys import fsr_key, inertial_key
-from gaitgen.control.timeline import EpisodeConfig, blend_weight
 
 SLACK = 1e-9
 

@@ -14,12 +14,12 @@ from typing import Any
 
 import numpy as np
 
+from gaitgen.control.steer import SpeedMap
 from gaitgen.drive.run import ScheduleController, schedule_source
 from gaitgen.drive.schedule import Segment, drive_commands
-from gaitgen.control.steer import SpeedMap
-from gaitgen.results import Result
 from gaitgen.naoqi.deploy import Job
 from gaitgen.naoqi.plan import check_stream
+from gaitgen.results import Result
 from gaitgen.robots import RobotModel
 
 

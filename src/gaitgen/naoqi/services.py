@@ -27,12 +27,12 @@ import numpy as np
 import qi
 
 from gaitgen.errors import UsageError
-from gaitgen.sim.render import VIDEO_FPS, frame_stride, frames, save_video
 from gaitgen.naoqi.names import BodyNames, NaoqiError, check_url, plain, values
 from gaitgen.naoqi.qilog import quiet
 from gaitgen.naoqi.simulator import SimNao
 from gaitgen.robots import RobotModel
 from gaitgen.sensing.keys import FALL_KEY
+from gaitgen.sim.render import VIDEO_FPS, frame_stride, frames, save_video
 
 CALLS_KEY = "gaitgen/Calls"
 TIMING_KEY = "gaitgen/Timing"

@@ -4,32 +4,36 @@ The scene (`robots.scene.lanes_scene`) holds one copy of the robot per lane, the
 LANE_SPACING apart across the walking direction and unable to touch, so a robot's race is its
 replay up to floating-point rounding (tests/test_race.py measures how close).
 
-A lane's controller is a result file (its CPG's servo commands, exactly as `gaitgen replay`
-computes them) or a Webots `.motion` file (keyframes, `playback.motion`). Both are open loop:
-the race's commands are computed first and the scene runs through the simulation's one chunk
-loop (the solver's warm start restarts at the same chunk ends, so the numbers match a replay).
+A lane's controller is a result's (`Result.controller`: its CPG and, for a closed-loop gait, its
+feedback) or a Webots `.motion` file's keyframes (`playback.motion`, a `CommandTable`). A race of
+open-loop lanes has its commands made a chunk ahead and runs in the simulation's 1 s chunks (the
+solver's warm start restarts at the same chunk ends, so the numbers match a replay); with a
+closed-loop lane in it, the scene runs one control tick at a time, each closed-loop lane reading
+its own robot's sensors under ALMemory's names (`LaneSensors`), as its closed-loop replay does.
 Each lane is scored by its own `Task`: a lateral lane scores as its replay does.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
-import mujoco
 import numpy as np
 
+from gaitgen.control.base import CommandTable, Controller
 from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.errors import UsageError
 from gaitgen.playback.motion import Motion, motion_commands, read_motion
-from gaitgen.plotting import pyplot, save_png
 from gaitgen.results import locate, read_result, shipped_results
 from gaitgen.robots import RobotModel
 from gaitgen.robots.scene import Lanes, lanes_scene
+from gaitgen.sensing.lanes import LaneSensors
+from gaitgen.sensing.state import columns
 from gaitgen.sim.engine import new_trajectories
-from gaitgen.sim.render import draw_text, frame_stride, project
+from gaitgen.sim.render import frame_stride
 from gaitgen.sim.runner import OpenLoop, RolloutPhysics, run_chunks, split
 from gaitgen.sim.task import Metrics, Task
 from gaitgen.sim.trajectories import Recorder, Trajectories
@@ -37,10 +41,11 @@ from gaitgen.sim.trajectories import Recorder, Trajectories
 
 @dataclass(frozen=True)
 class Lane:
-    """One runner: its name, servo commands from tick 0, settle period and task."""
+    """One runner: its name, its controller (one row) over `ticks` control ticks, settle period and task."""
 
     name: str
-    commands: np.ndarray  # (ticks, nu)
+    controller: Controller
+    ticks: int
     settle_s: float
     task: Task
 
@@ -86,7 +91,8 @@ def load_lane(robot: RobotModel, path: Path, seconds: float) -> Lane:
     if path.suffix == ".json":
         result = read_result(path)
         config = result.episode(seconds)
-        return Lane(result.name, result.commands(robot, config), config.settle_s, result.task(robot))
+        return Lane(result.name, result.controller(robot, config), config.ticks(robot), config.settle_s,
+                    result.task(robot))
     raise UsageError(f"lane {path}: give a result file (.json) or a keyframe motion (.motion)")
 
 
@@ -97,7 +103,8 @@ def _motion_lane(robot: RobotModel, path: Path, seconds: float, name: str) -> La
 def motion_lane(robot: RobotModel, motion: Motion, seconds: float, name: str, label: str | None = None) -> Lane:
     """A keyframe motion's lane, scored forward; also `gaitgen export`'s check of what it writes."""
     config = EpisodeConfig(episode_s=seconds)
-    return Lane(name, motion_commands(robot, motion, config, label or name), config.settle_s, Task.of(robot))
+    commands = motion_commands(robot, motion, config, label or name)
+    return Lane(name, CommandTable(commands), len(commands), config.settle_s, Task.of(robot))
 
 
 def unique_names(lanes: list[Lane]) -> list[Lane]:
@@ -107,7 +114,7 @@ def unique_names(lanes: list[Lane]) -> list[Lane]:
     for lane in lanes:
         seen[lane.name] = seen.get(lane.name, 0) + 1
         name = lane.name if seen[lane.name] == 1 else f"{lane.name} ({seen[lane.name]})"
-        out.append(Lane(name, lane.commands, lane.settle_s, lane.task))
+        out.append(dataclasses.replace(lane, name=name))
     return out
 
 
@@ -153,20 +160,23 @@ class _Never:
 
 
 def race(robot: RobotModel, lanes: list[Lane], seconds: float, keep_frames: bool = False) -> RaceResult:
-    """Run every lane for its settle + `seconds` in one scene; score each lane like a replay."""
+    """Run every lane for its settle + `seconds` in one scene; score each lane like a replay. A lane
+    past its own ticks holds its last command."""
     scene = lanes_scene(robot.biped, robot.model, robot.joint_names, len(lanes))
     sub = robot.control_substeps
-    ticks = max(len(lane.commands) for lane in lanes)
-    control = np.empty((ticks, scene.model.nu))
-    for k, lane in enumerate(lanes):  # a lane with a shorter settle holds its last command at the end
-        control[:, scene.ctrl_index[k]] = np.pad(lane.commands, ((0, ticks - len(lane.commands)), (0, 0)), mode="edge")
+    ticks = max(lane.ticks for lane in lanes)
     configs = [EpisodeConfig(episode_s=seconds, settle_s=lane.settle_s) for lane in lanes]
     trajs = [new_trajectories(robot, 1, config, False) for config in configs]
     recorder = _LaneRecorder(robot, scene, lanes, trajs, keep_frames)
-    source = OpenLoop(split(control[None], configs[0].chunk_steps(robot) // sub))
-    physics = RolloutPhysics(scene.model, 1)
+    state = scene.initial_state(robot.stand_qpos)[None]
+    closed = any(lane.controller.keys for lane in lanes)
+    if closed:
+        source = _RaceLoop(robot, scene, lanes, ticks, state[0])
+    else:
+        source = OpenLoop(split(_commands(scene, lanes, ticks)[None], configs[0].chunk_steps(robot) // sub))
+    physics = RolloutPhysics(scene.model, 1, sensors=closed)
     try:
-        run_chunks(physics, scene.initial_state(robot.stand_qpos)[None], source, recorder, sub)
+        run_chunks(physics, state, source if not closed else source.bind(physics), recorder, sub)
     finally:
         physics.close()
     metrics = [lane.task.score(traj) for traj, lane in zip(trajs, lanes)]
@@ -174,89 +184,44 @@ def race(robot: RobotModel, lanes: list[Lane], seconds: float, keep_frames: bool
     return RaceResult(lanes, metrics, trajs, frames, scene, seconds)
 
 
-def forward_positions(result: RaceResult) -> tuple[np.ndarray, list[np.ndarray]]:
-    """Episode time (s) and each lane's displacement along its target (m), NaN after a fall."""
-    out = []
-    for traj, lane in zip(result.trajectories, result.lanes):
-        out.append((traj.torso[0, traj.settle_steps :, :2] - traj.start[:2]) @ lane.task.target)
-    steps = max(len(a) for a in out)
-    time = (np.arange(steps) + 1) * result.trajectories[0].timestep
-    return time, [np.pad(a, (0, steps - len(a)), constant_values=np.nan) for a in out]
+def _commands(scene: Lanes, lanes: list[Lane], ticks: int) -> np.ndarray:
+    """Every open-loop lane's commands, tick by tick, in the scene's actuator order (ticks, scene nu)."""
+    control = np.empty((ticks, scene.model.nu))
+    for k, lane in enumerate(lanes):
+        last = None
+        for tick in range(ticks):
+            last = lane.controller(tick, None)[0] if tick < lane.ticks else last
+            control[tick, scene.ctrl_index[k]] = last
+    return control
 
 
-# --- pictures ---------------------------------------------------------------------------------
+class _RaceLoop:
+    """The closed-loop race's source: one tick a chunk, each lane's controller on its own readings."""
 
-def save_plot(result: RaceResult, path: Path) -> None:
-    """Forward position against time, one line a lane, a cross where a robot fell."""
-    plt = pyplot()
-    time, positions = forward_positions(result)
-    fig, ax = plt.subplots(figsize=(7, 4), dpi=110)
-    for lane, along, metrics in zip(result.lanes, positions, result.metrics):
-        speed = metrics.speed_mps[0]
-        (line,) = ax.plot(time, along, label=f"{lane.name} ({speed:.3f} m/s{', fell' if metrics.fell[0] else ''})")
-        if metrics.fell[0]:
-            last = np.flatnonzero(np.isfinite(along))
-            if last.size:
-                ax.plot(time[last[-1]], along[last[-1]], "x", color=line.get_color(), markersize=9)
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("distance along the target (m)")
-    ax.set_title(f"race over {result.seconds:g} s")
-    ax.grid(alpha=0.3)
-    ax.legend(loc="upper left", fontsize=8)
-    fig.tight_layout()
-    save_png(fig, path)
+    prefetch = False
 
+    def __init__(self, robot: RobotModel, scene: Lanes, lanes: list[Lane], ticks: int, state: np.ndarray) -> None:
+        self.scene, self.lanes, self.ticks, self.tick = scene, lanes, ticks, 0
+        self.sensors = LaneSensors(robot, scene)
+        self.wanted = [columns(self.sensors.keys, lane.controller.keys) for lane in lanes]
+        self.values = self.sensors.at_rest(state)  # (lanes, keys): what the next tick reads
+        self.last = np.zeros((len(lanes), robot.model.nu))
+        self.physics: RolloutPhysics | None = None
 
-def video_frames(result: RaceResult, width: int = 640, height: int = 360, labels: bool = True):
-    """Frames of the whole field: a camera beside the lanes that follows the runners' mean x.
+    def bind(self, physics: RolloutPhysics) -> _RaceLoop:
+        self.physics = physics
+        return self
 
-    With `labels`, each robot carries its lane's name and distance along its target so far
-    (m, from the stand pose; "fell" once down), and a clock shows the episode time (s, from the
-    end of the settle). Shadows and floor reflections are off: with software (EGL on CPU)
-    rendering they cost three quarters of each frame, and a 30 s race has 750 frames.
-    """
-    model = result.scene.model
-    data = mujoco.MjData(model)
-    camera = mujoco.MjvCamera()
-    camera.type = mujoco.mjtCamera.mjCAMERA_FREE
-    camera.azimuth = 150.0
-    camera.elevation = -22.0
-    across = 1.4 + 1.1 * float(np.ptp(result.scene.offsets))
-    torso = result.scene.qpos_index[:, :3]
-    every = frame_stride(model.opt.timestep)
-    settles = {lane.settle_s for lane in result.lanes}
-    settle = settles.pop() if len(settles) == 1 else 0.0
-    with mujoco.Renderer(model, height=height, width=width) as renderer:
-        for i, qpos in enumerate(result.frames):
-            data.qpos[:] = qpos
-            mujoco.mj_forward(model, data)
-            x = qpos[torso[:, 0]]
-            camera.lookat[:] = [float(x.min() + x.max()) / 2, 0.0, 0.2]
-            camera.distance = across + 0.9 * float(np.ptp(x))  # back off as the field spreads out
-            renderer.update_scene(data, camera)
-            renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
-            renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
-            image = renderer.render()
-            if labels:
-                step = i * every
-                image = _label_frame(image, result, project(renderer, qpos[torso] + [0, 0, 0.32]), step,
-                                     (step + 1) * model.opt.timestep - settle)
-            yield image.copy()
-
-
-def _label_frame(image: np.ndarray, result: RaceResult, heads: np.ndarray, step: int, time: float) -> np.ndarray:
-    """Each lane's name, distance and speed over the last second above its robot's head, the clock
-    in the top left corner."""
-    texts = []
-    for (u, v), lane, traj in zip(heads, result.lanes, result.trajectories):
-        torso = traj.torso[0, : step + 1, :2]
-        seen = np.flatnonzero(np.isfinite(torso[:, 0]))
-        along = (torso[seen] - traj.start[:2]) @ lane.task.target if seen.size else np.zeros(1)
-        second = int(round(1.0 / traj.timestep))
-        speed = (along[-1] - along[-1 - second]) if along.size > second else 0.0  # m over the last 1 s
-        down = traj.fall_step[0] >= 0 and step >= traj.fall_step[0]
-        if np.isfinite(u):
-            state = "fell" if down else f"{speed:.2f} m/s"
-            texts.append((u, v, f"{lane.name}\n{float(along[-1]):.2f} m, {state}"))
-    image = draw_text(image, texts, size=13, anchor="md")
-    return draw_text(image, [(8, 8, f"t = {time:5.2f} s")], size=16)
+    def next(self, rows: np.ndarray, states: np.ndarray | None) -> np.ndarray | None:
+        if states is not None:
+            self.values = self.sensors.read(states[0, -1], self.physics.touch(rows)[0])
+        if self.tick >= self.ticks:
+            return None
+        control = np.empty((1, 1, self.scene.model.nu))
+        for k, lane in enumerate(self.lanes):
+            if self.tick < lane.ticks:
+                readings = self.values[k : k + 1, self.wanted[k]] if self.wanted[k].size else None
+                self.last[k] = lane.controller(self.tick, readings)[0]
+            control[0, 0, self.scene.ctrl_index[k]] = self.last[k]
+        self.tick += 1
+        return control

@@ -120,26 +120,27 @@ def lanes_scene(biped: Biped, single: mujoco.MjModel, joint_names: tuple[str, ..
         for geom in child.geoms:
             geom.contype = lane_bits(geom.contype, k)
             geom.conaffinity = lane_bits(geom.conaffinity, k)
-        _attach(scene, child, biped, _prefix(k), float(y))
+        _attach(scene, child, biped, lane_prefix(k), float(y))
     model = scene.compile()
     qpos_index, qvel_index = [], []
     for k in range(lanes):
         qpos, qvel = np.empty(single.nq, dtype=int), np.empty(single.nv, dtype=int)
         for j in range(single.njnt):
-            merged = model.joint(_prefix(k) + single.joint(j).name)
+            merged = model.joint(lane_prefix(k) + single.joint(j).name)
             size_q = len(single.joint(j).qpos0)
             size_v = 6 if size_q == 7 else 1
             qpos[single.jnt_qposadr[j] : single.jnt_qposadr[j] + size_q] = merged.qposadr[0] + np.arange(size_q)
             qvel[single.jnt_dofadr[j] : single.jnt_dofadr[j] + size_v] = merged.dofadr[0] + np.arange(size_v)
         qpos_index.append(qpos)
         qvel_index.append(qvel)
-    ctrl_index = np.array([[model.actuator(_prefix(k) + n).id for n in joint_names] for k in range(lanes)])
+    ctrl_index = np.array([[model.actuator(lane_prefix(k) + n).id for n in joint_names] for k in range(lanes)])
     result = Lanes(model, np.array(qpos_index), np.array(qvel_index), ctrl_index, offsets)
     _check_isolated(result, single)
     return result
 
 
-def _prefix(lane: int) -> str:
+def lane_prefix(lane: int) -> str:
+    """The prefix of lane `lane`'s robot's names (bodies, joints, actuators, sensors) in a race scene."""
     return f"lane{lane}/"
 
 
@@ -152,7 +153,7 @@ def _check_isolated(scene: Lanes, single: mujoco.MjModel) -> None:
     model = scene.model
     lane_of = np.full(model.ngeom, -1)
     for k in range(len(scene.offsets)):
-        bodies = {model.body(_prefix(k) + single.body(b).name).id for b in range(1, single.nbody)}
+        bodies = {model.body(lane_prefix(k) + single.body(b).name).id for b in range(1, single.nbody)}
         lane_of[np.isin(model.geom_bodyid, list(bodies))] = k
     ct, ca = model.geom_contype.astype(np.int64), model.geom_conaffinity.astype(np.int64)
     touch = ((ct[:, None] & ca[None, :]) | (ct[None, :] & ca[:, None])) != 0
