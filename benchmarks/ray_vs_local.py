@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from gaitgen.gaits import load_gait
-from gaitgen.robots import load
+from gaitgen.robots import DEFAULT_ROBOT, load
 from gaitgen.sim.distributed import CHUNKS_PER_CPU, RayEvaluator
 from gaitgen.sim.episode import EpisodeConfig
 from gaitgen.sim.evaluate import Evaluator
@@ -73,7 +73,7 @@ def main() -> None:
     parser.add_argument("--json", action="store_true", help="print only the JSON")
     args = parser.parse_args()
 
-    robot = load()
+    robot = load(DEFAULT_ROBOT)
     gait = load_gait("frontal", robot)
     config = EpisodeConfig(episode_s=args.episode)
     codec = gait.codec("limit-cycle")

@@ -10,7 +10,7 @@ import argparse
 import dataclasses
 from pathlib import Path
 
-from gaitgen.robots import ROBOTS
+from gaitgen.robots import DEFAULT_ROBOT, ROBOTS
 from gaitgen.robots.model import compile_robot
 from gaitgen.sim.episode import EpisodeConfig
 from gaitgen.sim.evaluate import Evaluator
@@ -25,7 +25,7 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=30.0)
     args = parser.parse_args()
     result = load_result(Path(args.result))
-    biped = ROBOTS["nao"]
+    biped = ROBOTS[DEFAULT_ROBOT]
     print("| step (ms) | integrator | speed (m/s) | drift (m) | heading change (rad) | fell |")
     print("|---|---|---|---|---|---|")
     for step, integrator in SETTINGS:

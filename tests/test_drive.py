@@ -17,9 +17,9 @@ from gaitgen.control import steer
 from gaitgen.cpg import amplitude, mean_period, trajectory
 from gaitgen.drive.run import blocks
 from gaitgen.drive.schedule import Segment, drive_commands, read_schedule
-from gaitgen.robots import load
+from gaitgen.robots import DEFAULT_ROBOT, load
 
-ROBOT = load()
+ROBOT = load(DEFAULT_ROBOT)
 DT = ROBOT.biped.physics.control_period
 
 

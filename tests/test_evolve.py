@@ -173,10 +173,10 @@ def test_a_known_walk_walks_and_a_known_bad_gait_falls_every_time(capsys):
 
     from gaitgen.control.timeline import EpisodeConfig
     from gaitgen.gaits import load_gait
-    from gaitgen.robots import load
+    from gaitgen.robots import DEFAULT_ROBOT, load
     from gaitgen.sim.evaluate import Evaluator
 
-    robot = load()
+    robot = load(DEFAULT_ROBOT)
     evaluator = Evaluator(robot, load_gait("frontal", robot), "limit-cycle", EpisodeConfig(episode_s=4), 1)
     try:
         extreme = np.ones((2, evaluator.genome.size))  # slowest period, largest swings, deepest crouch

@@ -105,9 +105,9 @@ def test_sprint_runs_a_result_on_the_schedule_beside_the_plain_walk(frontal, tmp
 def test_every_oscillator_model_stays_continuous_through_a_tau_schedule(kind: str) -> None:
     from gaitgen.control.shaping import cpg_targets
     from gaitgen.control.timeline import EpisodeConfig
-    from gaitgen.robots import load
+    from gaitgen.robots import DEFAULT_ROBOT, load
 
-    robot = load()
+    robot = load(DEFAULT_ROBOT)
     genome = Genome.of(load_gait("frontal"), kind)
     config = EpisodeConfig(episode_s=12.0, tau_factors=(1.0, 0.8, 0.64, 0.512))
     step = np.abs(np.diff(cpg_targets(genome.cpg(np.full((1, genome.size), 0.5)), config, robot)[0], axis=0)).max(axis=1)

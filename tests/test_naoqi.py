@@ -178,10 +178,10 @@ def test_closed_loop_deploy_code_walks_a_simulated_nao_tick_by_tick() -> None:
     from gaitgen.naoqi.simulator import SimNao
     from gaitgen.playback.replay import replay
     from gaitgen.results import read_result
-    from gaitgen.robots import load
+    from gaitgen.robots import DEFAULT_ROBOT, load
     from gaitgen.sensing.state import columns
 
-    robot = load()
+    robot = load(DEFAULT_ROBOT)
     result = read_result("frontal-feedback")
     metrics, _ = replay(result, 10.0)
     assert not metrics.fell[0]  # the shipped result walks its replay

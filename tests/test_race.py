@@ -155,7 +155,7 @@ def test_a_lateral_lane_scores_as_its_replay(robot, tmp_path):
     genes = np.random.default_rng(4).random(genome.size)
     metrics = {"fitness": 0.0}
     path = tmp_path / "lateral.json"
-    write_result(path, result_data(gait=gait, genome=genome, genes=genes, run={}, generation=0, metrics=metrics,
+    write_result(path, result_data(robot=robot, gait=gait, genome=genome, genes=genes, run={}, generation=0, metrics=metrics,
                                    validation=metrics, episode=EpisodeConfig(), validation_s=30.0))
     seconds = 4.0
     alone, _ = replay(load_result(path), seconds)

@@ -153,9 +153,9 @@ def test_leg_pitch_servo_reaches_most_of_max_speed_on_the_motor_line(robot, join
 
 
 def test_limit_targets_clips_to_range_and_slews():
-    from gaitgen.robots import load
+    from gaitgen.robots import DEFAULT_ROBOT, load
 
-    robot = load()
+    robot = load(DEFAULT_ROBOT)
     far = robot.ctrl_high + 1.0
     once = robot.limit_targets(far, robot.stand_ctrl)
     assert np.all(np.abs(once - robot.stand_ctrl) <= robot.max_speed * 0.01 + 1e-12)

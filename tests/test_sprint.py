@@ -16,7 +16,7 @@ from gaitgen.control.shaping import cpg_targets
 from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.errors import UsageError
 from gaitgen.gaits import Genome, load_gait, parse_gait
-from gaitgen.robots import load
+from gaitgen.robots import DEFAULT_ROBOT, load
 from gaitgen.sim.evaluate import Evaluator
 
 SPRINT_TOML = (Path(__file__).resolve().parents[1] / "src" / "gaitgen" / "gaits" / "frontal-sprint.toml").read_text()
@@ -25,7 +25,7 @@ TABLE = "[sprint]\ntau_factors = [1.5, 1.0]\nsegments = 3\n"
 
 @pytest.fixture(scope="module")
 def robot():
-    return load()
+    return load(DEFAULT_ROBOT)
 
 
 def _periods(signal: np.ndarray, dt: float) -> float:

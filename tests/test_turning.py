@@ -8,13 +8,13 @@ import pytest
 from gaitgen.errors import UsageError
 from gaitgen.gaits import Genome, load_gait
 from gaitgen.gaits.file import parse_gait, shipped_text
-from gaitgen.robots import load
+from gaitgen.robots import DEFAULT_ROBOT, load
 from gaitgen.sim.task import Task
 from gaitgen.sim.trajectories import Trajectories
 
 
 def test_the_hip_yaw_pitch_is_one_oscillator_coupled_to_the_left_leg_only() -> None:
-    gait = load_gait("turn-left", load())
+    gait = load_gait("turn-left", load(DEFAULT_ROBOT))
     assert gait.joints == ("LHipPitch", "LKneePitch", "LAnklePitch", "RHipPitch", "RKneePitch", "RAnklePitch",
                            "LHipYawPitch")
     yaw = [c for c in gait.network.connections if "LHipYawPitch" in (c.joint_i, c.joint_j)]
@@ -38,7 +38,7 @@ def test_the_hip_yaw_pitch_is_one_oscillator_coupled_to_the_left_leg_only() -> N
 ])
 def test_a_turning_gait_file_with_a_mistake_is_refused_by_name(edit, message: str) -> None:
     with pytest.raises(UsageError, match=message):
-        parse_gait(edit(shipped_text("turn-left")), "mine.toml", load())
+        parse_gait(edit(shipped_text("turn-left")), "mine.toml", load(DEFAULT_ROBOT))
 
 
 def _spinning(turns: float, steps: int = 2001, dt: float = 0.005, settle: int = 100) -> Trajectories:
@@ -53,7 +53,7 @@ def _spinning(turns: float, steps: int = 2001, dt: float = 0.005, settle: int = 
 
 @pytest.mark.parametrize("turns", [1.25, -0.75, 3.1])
 def test_heading_change_counts_every_turn_and_turning_fitness_has_the_wanted_sign(turns: float) -> None:
-    robot = load()
+    robot = load(DEFAULT_ROBOT)
     traj = _spinning(turns)
     left, right = Task.of(robot, turn=1.0), Task.of(robot, turn=-1.0)
     metrics = left.score(traj)
@@ -70,7 +70,7 @@ def test_a_fall_ends_the_heading_count_at_the_fall() -> None:
     fall = 1000
     traj.torso[0, fall + 1:] = np.nan
     traj.fall_step[0] = fall
-    metrics = Task.of(load(), turn=1.0).score(traj)
+    metrics = Task.of(load(DEFAULT_ROBOT), turn=1.0).score(traj)
     assert metrics.heading_change_rad[0] == pytest.approx(2 * np.pi * 2.0 * fall / 2000, rel=1e-6)
 
 
@@ -102,8 +102,8 @@ def test_a_mirror_phase_gene_at_the_file_s_fixed_lead_builds_the_same_cpg() -> N
     shipped = shipped_text("lateral-left")
     gene = re.search(r"^mirror_phase = \[.*$", shipped, re.M).group(0)
     fixed = parse_gait(shipped.replace(gene + "\n", "").replace("mirror = true", f"mirror = true\nmirror_phase = {lead!r}"),
-                       "fixed.toml", load())
-    free = parse_gait(shipped.replace(gene, f"mirror_phase = [{lead - 0.3!r}, {lead + 0.3!r}]"), "free.toml", load())
+                       "fixed.toml", load(DEFAULT_ROBOT))
+    free = parse_gait(shipped.replace(gene, f"mirror_phase = [{lead - 0.3!r}, {lead + 0.3!r}]"), "free.toml", load(DEFAULT_ROBOT))
     assert fixed.mirror_phase_range is None and fixed.mirror_phase == pytest.approx(lead)
     fixed_genome, free_genome = Genome.of(fixed, "limit-cycle"), Genome.of(free, "limit-cycle")
     assert free_genome.codec.names == ["tau", "mirror_phase", *fixed_genome.codec.names[1:]]
@@ -123,4 +123,4 @@ def test_a_mirror_phase_gene_at_the_file_s_fixed_lead_builds_the_same_cpg() -> N
 
 def test_a_mirror_phase_gene_needs_a_mirror() -> None:
     with pytest.raises(UsageError, match="genes.mirror_phase: only means something"):
-        parse_gait(shipped_text("lateral-left").replace("mirror = true", "mirror = false"), "mine.toml", load())
+        parse_gait(shipped_text("lateral-left").replace("mirror = true", "mirror = false"), "mine.toml", load(DEFAULT_ROBOT))

@@ -24,7 +24,7 @@ from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.cpg.base import Oscillator
 from gaitgen.errors import UsageError
 from gaitgen.gaits import Gait, Genome, offsets, parse_gait
-from gaitgen.robots import RobotModel, load
+from gaitgen.robots import DEFAULT_ROBOT, ROBOTS, RobotModel, load
 from gaitgen.sim.task import Task
 from gaitgen.storage import atomic_write
 
@@ -41,6 +41,11 @@ class Result:
     gait: Gait
     genome: Genome
     genes: np.ndarray  # (n,) unit genes
+
+    @property
+    def robot(self) -> RobotModel:
+        """The robot this result was evolved for (its file names it)."""
+        return load(self.data.get("robot", DEFAULT_ROBOT))
 
     @property
     def oscillator(self) -> str:
@@ -87,7 +92,7 @@ class Result:
         return np.concatenate(list(command_chunks(robot, self.controller(robot, config), config)), axis=1)[0]
 
 
-def result_data(*, gait: Gait, genome: Genome, genes: np.ndarray, run: dict[str, Any], generation: int,
+def result_data(*, robot: RobotModel, gait: Gait, genome: Genome, genes: np.ndarray, run: dict[str, Any], generation: int,
                 metrics: dict[str, Any], validation: dict[str, Any], episode: EpisodeConfig,
                 validation_s: float, holdout: dict[str, Any] | None = None, trials: dict[str, Any] | None = None,
                 long: dict[str, Any] | None = None) -> dict[str, Any]:
@@ -100,7 +105,7 @@ def result_data(*, gait: Gait, genome: Genome, genes: np.ndarray, run: dict[str,
         "format": RESULT_FORMAT,
         "gaitgen_version": __version__,
         "versions": versions(),
-        "robot": load().biped.name,
+        "robot": robot.biped.name,
         "gait": {"name": gait.name, "toml": gait.source},
         "oscillator": genome.kind,
         **run,
@@ -164,13 +169,18 @@ def read_json(path: Path) -> dict[str, Any]:
     return data
 
 
-def read_result(path: Path | str) -> Result:
-    """A result file (or a shipped result's name), checked against the robot and its own gait, ready to run."""
+def read_result(path: Path | str, robot: str | None = None) -> Result:
+    """A result file (or a shipped result's name), checked against its robot (the one it names; if
+    `robot` is given, it must be that one) and its own gait, ready to run."""
     path = locate(path)
     data = read_json(path)
-    robot = load()
-    if data.get("robot", robot.biped.name) != robot.biped.name:
-        raise UsageError(f"result file {path} is for robot {data['robot']}, not {robot.biped.name}")
+    named = data.get("robot", DEFAULT_ROBOT)
+    if named not in ROBOTS:
+        raise UsageError(f"result file {path} is for robot {named!r}, which gaitgen does not know "
+                         f"(known: {', '.join(ROBOTS)})")
+    if robot is not None and named != robot:
+        raise UsageError(f"result file {path} is for robot {named}, not {robot}")
+    robot = load(named)
     gait_field = data["gait"]
     if not isinstance(gait_field, dict) or "toml" not in gait_field:
         raise UsageError(f"result file {path}: field 'gait' must hold the gait's TOML text")

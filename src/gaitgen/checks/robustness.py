@@ -31,7 +31,6 @@ import numpy as np
 
 from gaitgen.plotting import pyplot, save_png
 from gaitgen.results import Result
-from gaitgen.robots import load
 from gaitgen.sim.trials import trial_worlds
 from gaitgen.sim.worlds import BumpField, Push, World, simulate
 from gaitgen.storage import atomic_write
@@ -102,7 +101,7 @@ def suite(result: Result, seconds: float) -> list[Case]:
         cases.append(Case(f"mass/{(scale - 1) * 100:+g}%", "mass", scale, World(mass_scale=scale)))
     for scale in GAIN:
         cases.append(Case(f"servo_gain/{(scale - 1) * 100:+g}%", "servo_gain", scale, World(servo_gain_scale=scale)))
-    period_ms = load().biped.physics.control_period * 1000
+    period_ms = result.robot.biped.physics.control_period * 1000
     for ms in DELAY_MS:
         cases.append(Case(f"delay/{ms:g}ms", "delay", ms, World(delay_ticks=int(round(ms / period_ms)))))
     for k, sigma in enumerate(START_SIGMA_RAD):
@@ -114,7 +113,7 @@ def suite(result: Result, seconds: float) -> list[Case]:
 
 def run_cases(result: Result, cases: list[Case], seconds: float, workers: int = 2) -> list[dict]:
     """Each case's outcome: name, group, value, direction, phase, fell, fall_time_s, distance_m, drift_m."""
-    robot = load()
+    robot = result.robot
     config, task = result.episode(seconds), result.task(robot)
     worlds = [case.world for case in cases]
     if result.gait.closed_loop:

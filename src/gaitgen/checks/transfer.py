@@ -9,7 +9,6 @@ from __future__ import annotations
 
 from gaitgen.engines.pybullet.run import run
 from gaitgen.results import Result
-from gaitgen.robots import load
 from gaitgen.sim.evaluate import Evaluator
 from gaitgen.sim.task import Metrics
 from gaitgen.sim.trajectories import Trajectories
@@ -20,7 +19,7 @@ REPORTED = ("speed_mps", "distance_m", "drift_m", "fell", "fall_time_s", "headin
 
 def run_pybullet(result: Result, seconds: float) -> tuple[Metrics, Trajectories]:
     """The result's gait in PyBullet over its settle and `seconds`, scored by the result's Task (one row)."""
-    robot = load()
+    robot = result.robot
     config = result.episode(seconds)
     task = result.task(robot)
     traj = run(robot, result.controller(robot, config), config, task)
@@ -29,7 +28,7 @@ def run_pybullet(result: Result, seconds: float) -> tuple[Metrics, Trajectories]
 
 def run_mujoco(result: Result, seconds: float) -> Metrics:
     """The result's replay in MuJoCo (the evaluation engine on its one candidate)."""
-    evaluator = Evaluator(load(), result.gait, result.oscillator, result.episode(seconds), workers=1)
+    evaluator = Evaluator(result.robot, result.gait, result.oscillator, result.episode(seconds), workers=1)
     try:
         return evaluator.score(evaluator.trajectories(result.genes[None]))
     finally:

@@ -27,12 +27,12 @@ def _schedule(text: str):
 def cmd_drive(args: argparse.Namespace) -> None:
     from gaitgen.drive.run import drive, segment_rows, shipped_speed_maps
     from gaitgen.drive.schedule import check_length, default_seconds
-    from gaitgen.robots import load
+    from gaitgen.robots import DEFAULT_ROBOT, load
 
     segments = args.schedule
     seconds = args.seconds if args.seconds is not None else default_seconds(segments)
     check_length(segments, seconds)
-    robot = load()
+    robot = load(DEFAULT_ROBOT)
     wanted = list(dict.fromkeys(s.command for s in segments if s.speed is not None))
     speeds = shipped_speed_maps(robot, wanted)
     run = drive(robot, segments, seconds, speeds, keep_qpos=args.video is not None)

@@ -11,9 +11,9 @@ from gaitgen.errors import UsageError
 
 def cmd_list(args: argparse.Namespace) -> None:
     from gaitgen.gaits import Genome, available, load_gait
-    from gaitgen.robots import load
+    from gaitgen.robots import DEFAULT_ROBOT, load
 
-    robot = load()
+    robot = load(DEFAULT_ROBOT)
     rows = []
     for name in available():
         gait = load_gait(name, robot)
@@ -37,9 +37,9 @@ def cmd_show(args: argparse.Namespace) -> None:
 
 def cmd_check(args: argparse.Namespace) -> None:
     from gaitgen.gaits import OSCILLATORS, Genome, load_gait
-    from gaitgen.robots import load
+    from gaitgen.robots import DEFAULT_ROBOT, load
 
-    gait = load_gait(args.file, load())
+    gait = load_gait(args.file, load(DEFAULT_ROBOT))
     genes, unsupported = {}, {}
     for kind in OSCILLATORS:  # each model builds, or says why it cannot
         try:

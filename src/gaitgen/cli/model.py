@@ -13,9 +13,9 @@ from gaitgen.options import positive, within
 
 
 def _robot():
-    from gaitgen.robots import load
+    from gaitgen.robots import DEFAULT_ROBOT, load
 
-    return load("nao")
+    return load(DEFAULT_ROBOT)
 
 
 def cmd_model(args: argparse.Namespace) -> None:

@@ -29,11 +29,11 @@ def cmd_naoqi_sim(args: argparse.Namespace) -> None:
     _need_qi()
     from gaitgen.naoqi.qilog import stdout_to_stderr
     from gaitgen.naoqi.services import serve
-    from gaitgen.robots import load
+    from gaitgen.robots import DEFAULT_ROBOT, load
 
     stdout_to_stderr()  # libqi's log lines: stderr
     ready = sys.stderr if args.json else sys.stdout  # --json: the summary is stdout's only line
-    summary = serve(load(), args.listen, args.seconds, lambda url: print(f"READY {url}", file=ready, flush=True),
+    summary = serve(load(DEFAULT_ROBOT), args.listen, args.seconds, lambda url: print(f"READY {url}", file=ready, flush=True),
                     tuple(args.hide_key), args.video)
 
     def human(s: dict[str, Any]) -> None:
@@ -67,9 +67,9 @@ def _add_naoqi_sim(sub: argparse._SubParsersAction) -> None:
 def cmd_deploy(args: argparse.Namespace) -> None:
     from gaitgen.naoqi.plan import make_plan, print_plan
     from gaitgen.results import read_result
-    from gaitgen.robots import load
+    from gaitgen.robots import DEFAULT_ROBOT, load
 
-    robot = load()
+    robot = load(DEFAULT_ROBOT)
     if (args.result is None) == (args.schedule is None):
         raise UsageError("deploy needs either RESULT.json or --schedule SCHEDULE (not both)")
     if args.schedule is not None:
@@ -78,7 +78,7 @@ def cmd_deploy(args: argparse.Namespace) -> None:
             emit(plan.summary(), args.json, print_pairs)
             return
     else:
-        plan = make_plan(robot, read_result(Path(args.result)), 10.0 if args.seconds is None else args.seconds)
+        plan = make_plan(robot, read_result(Path(args.result), robot.biped.name), 10.0 if args.seconds is None else args.seconds)
     if args.dry_run:
         if args.json:
             emit(plan.summary(), True, print_pairs)

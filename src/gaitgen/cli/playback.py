@@ -30,7 +30,6 @@ def output(flag: str, suffix: str):
 def cmd_replay(args: argparse.Namespace) -> None:
     from gaitgen.playback.replay import replay, replay_commands, tick_table, video_frames, write_csv
     from gaitgen.results import read_result
-    from gaitgen.robots import load
 
     result = read_result(Path(args.result))
     video, table = args.video, args.csv
@@ -52,7 +51,7 @@ def cmd_replay(args: argparse.Namespace) -> None:
         from gaitgen.sim.render import VIDEO_FPS, frames, save_video
 
         qpos = video_frames(traj)
-        count = save_video(frames(load(), qpos), video, VIDEO_FPS, total=len(qpos))
+        count = save_video(frames(result.robot, qpos), video, VIDEO_FPS, total=len(qpos))
         summary["video"] = str(video)
         summary["video_frames"] = count
 
@@ -96,12 +95,12 @@ def _add_replay(sub: argparse._SubParsersAction) -> None:
 def cmd_race(args: argparse.Namespace) -> None:
     from gaitgen.playback.race import load_lane, race, unique_names
     from gaitgen.playback.race_media import save_plot, video_frames
-    from gaitgen.robots import load
+    from gaitgen.robots import DEFAULT_ROBOT, load
     from gaitgen.robots.scene import LANE_SPACING
     from gaitgen.sim.render import VIDEO_FPS, save_video
 
     video, plot = args.video, args.plot
-    robot = load()
+    robot = load(DEFAULT_ROBOT)
     lanes = unique_names([load_lane(robot, Path(p), args.seconds) for p in args.lanes])
     result = race(robot, lanes, args.seconds, keep_frames=video is not None)
     summary: dict[str, Any] = {"lanes": result.rows(), "seconds": args.seconds}
@@ -145,14 +144,13 @@ def _add_race(sub: argparse._SubParsersAction) -> None:
 def cmd_export(args: argparse.Namespace) -> None:
     from gaitgen.playback.export import checked_export
     from gaitgen.results import read_result
-    from gaitgen.robots import load
     from gaitgen.storage import atomic_write, writable
 
     path = writable(Path(args.motion))
     if path.suffix != ".motion":
         raise UsageError(f"--motion must end in .motion (Webots reads that), got {args.motion}")
     result = read_result(Path(args.result))
-    export = checked_export(load(), result, args.seconds, args.step_ms / 1000)  # refused if it falls
+    export = checked_export(result.robot, result, args.seconds, args.step_ms / 1000)  # refused if it falls
     atomic_write(path, export.text.encode())  # the text the check played
     check = export.check.row(0)
     summary: dict[str, Any] = {

@@ -57,9 +57,7 @@ def checker(evaluator, seed: int, validate_s: float, final: bool) -> Callable[[E
             entry["trials"] = summary(metrics)
         if not passed(entry["trials"]):
             return False
-        if "nominal" not in entry:  # from the exact keyframe: what a replay of the result shows
-            entry["nominal"] = evaluator.nominal(np.asarray(entry["genes"]), validate_s).row(0)
-        if entry["nominal"]["fell"]:
+        if nominal(evaluator, entry, validate_s)["fell"]:
             return False
         if not final:
             return True
@@ -75,6 +73,14 @@ def checker(evaluator, seed: int, validate_s: float, final: bool) -> Callable[[E
         return not entry["long"]["fell"]
 
     return check
+
+
+def nominal(evaluator, entry: Entry, validate_s: float) -> dict[str, Any]:
+    """The entry's validation episode from the exact stand keyframe (run once, stored in it): what a
+    replay of its result shows, so the result file's validation."""
+    if "nominal" not in entry:
+        entry["nominal"] = evaluator.nominal(np.asarray(entry["genes"]), validate_s).row(0)
+    return entry["nominal"]
 
 
 def champion(archive: list[Entry], check: Callable[[Entry], bool] | None = None) -> Entry:

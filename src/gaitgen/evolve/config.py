@@ -12,17 +12,18 @@ from gaitgen.errors import UsageError
 from gaitgen.evolve.files import read_checkpoint, read_run_toml
 from gaitgen.evolve.optimizers import OPTIMIZERS
 from gaitgen.gaits import OSCILLATORS, Gait, Genome, load_gait
-from gaitgen.robots import load
+from gaitgen.robots import DEFAULT_ROBOT, ROBOTS, load
 
 BACKENDS = ("local", "ray")
 # What a resumed run must share with the run it continues (generations may grow).
-RESUME_KEYS = ("gait", "optimizer", "oscillator", "population", "seed", "episode_s", "validate_s", "settle_s",
+RESUME_KEYS = ("robot", "gait", "optimizer", "oscillator", "population", "seed", "episode_s", "validate_s", "settle_s",
                 "worlds", "start_noise_rad")
 
 
 @dataclass(frozen=True)
 class RunConfig:
     gait: str = "frontal"
+    robot: str = DEFAULT_ROBOT
     optimizer: str = "cma"
     oscillator: str = "limit-cycle"
     population: int | None = None  # None: 2 x the number of genes (the thesis' rule)
@@ -38,6 +39,8 @@ class RunConfig:
     start_noise_rad: float = 1e-4  # each generation's episodes start with joint angles off by N(0, this); 0: exact
 
     def check(self) -> None:
+        if self.robot not in ROBOTS:
+            raise UsageError(f"unknown robot {self.robot!r} (known: {', '.join(ROBOTS)})")
         if self.optimizer not in OPTIMIZERS:
             raise UsageError(f"unknown optimizer {self.optimizer!r} (known: {', '.join(OPTIMIZERS)})")
         if self.oscillator not in OSCILLATORS:
@@ -68,7 +71,7 @@ def resolved(config: RunConfig, gait: Gait, genome: Genome) -> RunConfig:
 
 def resolved_config(config: RunConfig) -> RunConfig:
     """`config` as a run records it (what `differing_setting` compares)."""
-    gait = load_gait(config.gait, load())
+    gait = load_gait(config.gait, load(config.robot))
     return resolved(config, gait, Genome.of(gait, config.oscillator))
 
 

@@ -30,7 +30,7 @@ from gaitgen import __version__
 from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.errors import UsageError
 from gaitgen.evolve.champion import champion as pick_champion
-from gaitgen.evolve.champion import checker
+from gaitgen.evolve.champion import checker, nominal
 from gaitgen.evolve.config import RunConfig, differing_setting, resolved, resume_view
 from gaitgen.evolve.files import fitness_figure, read_checkpoint, run_lock, write_checkpoint, write_csv, write_toml
 from gaitgen.evolve.holdout import HOLDOUT_WORLDS, holdout_worlds, score_holdout
@@ -64,7 +64,7 @@ class Progress:
 
 
 def make_evaluator(config: RunConfig, gait: Gait, episode: EpisodeConfig):
-    robot = load()
+    robot = load(config.robot)
     if config.backend == "ray":
 
         return RayEvaluator(robot, gait, config.oscillator, episode, config.workers, config.address)
@@ -76,7 +76,7 @@ def evolve(config: RunConfig, out: Path, resume: bool = False,
            report: Callable[[Progress], None] | None = None) -> dict[str, Any]:
     """Run (or continue) the evolution; returns the summary printed by `gaitgen evolve --json`."""
     config.check()
-    robot = load()
+    robot = load(config.robot)
     gait = run_gait(config, out, resume, robot)
     genome = Genome.of(gait, config.oscillator)
     run = resolved(config, gait, genome)
@@ -146,7 +146,7 @@ def _generations(config: RunConfig, gait: Gait, genome: Genome, episode: Episode
         })
         write_csv(out / "history.csv", history)
         champion = _write_best(config, gait, genome, episode, archive, out,
-                               checker(evaluator, config.seed, config.validate_s, final=False))
+                               checker(evaluator, config.seed, config.validate_s, final=False), evaluator)
         if time.perf_counter() - plotted >= PLOT_EVERY_S or generation + 1 == config.generations:
             _plot(history, out / "plots" / "fitness.png", config)
             plotted = time.perf_counter()
@@ -158,10 +158,10 @@ def _generations(config: RunConfig, gait: Gait, genome: Genome, episode: Episode
         score_holdout(evaluator, holdout_worlds(config.seed, gait, config.episode_s), archive)
     # the final choice: the checks of every generation and the long episode (`evolve/champion.py`)
     champion = _write_best(config, gait, genome, episode, archive, out,
-                           checker(evaluator, config.seed, config.validate_s, final=True))
+                           checker(evaluator, config.seed, config.validate_s, final=True), evaluator)
     if done == config.generations:
         _plot(history, out / "plots" / "fitness.png", config)
-    validation = champion.get("nominal", champion["validation"])  # the result file's: from the exact keyframe
+    validation = champion["nominal"]  # the result file's: from the exact keyframe
     return {
         "best_fitness": champion["metrics"]["fitness"],
         "best_validated_fitness": validation["fitness"],
@@ -198,15 +198,16 @@ def generation_worlds(config: RunConfig, gait: Gait, generation: int) -> tuple:
 
 
 def _write_best(config: RunConfig, gait: Gait, genome: Genome, episode: EpisodeConfig,
-                archive: list[dict[str, Any]], out: Path, check) -> dict[str, Any]:
+                archive: list[dict[str, Any]], out: Path, check, evaluator) -> dict[str, Any]:
     """best.json from the champion so far (`champion.champion`: the best validated, or after a run in
     worlds the best in held-out worlds, that passes `check`); returns it."""
     champion = pick_champion(archive, check)
+    validation = nominal(evaluator, champion, config.validate_s)  # what its replay shows
     run = {"optimizer": config.optimizer, "seed": config.seed, "population": config.population}
     holdout = {"worlds": HOLDOUT_WORLDS, "fitness": champion["holdout"]} if "holdout" in champion else None
-    write_result(out / "best.json", result_data(
+    write_result(out / "best.json", result_data(robot=load(config.robot),
         gait=gait, genome=genome, genes=np.asarray(champion["genes"]), run=run, generation=champion["generation"],
-        metrics=champion["metrics"], validation=champion.get("nominal", champion["validation"]), episode=episode,
+        metrics=champion["metrics"], validation=validation, episode=episode,
         validation_s=config.validate_s, holdout=holdout, trials=champion.get("final_trials", champion.get("trials")), long=champion.get("long")))
     return champion
 

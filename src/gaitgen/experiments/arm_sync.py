@@ -51,9 +51,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace, out_dir: Path) -> dict[str, Any]:
     if not args.seconds * MEASURED_FRACTION >= 3 * 2 * np.pi * args.tau:
         raise UsageError(f"--seconds {args.seconds} is too short: the measured last half must hold 3 periods")
-    from gaitgen.robots import load
+    from gaitgen.robots import DEFAULT_ROBOT, load
 
-    robot = load()
+    robot = load(DEFAULT_ROBOT)  # the experiment of the thesis' robot
     result = _simulate(robot, args)
     dt = robot.biped.physics.control_period
     measured = slice(int(result.time.size * (1 - MEASURED_FRACTION)), None)

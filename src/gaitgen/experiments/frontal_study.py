@@ -165,7 +165,6 @@ def _plot_tracking(path: Path, tracking: Tracking, result) -> None:
 def _filmstrip(path: Path, result, tracking: Tracking) -> None:
     """FILMSTRIP_FRAMES rendered frames over the last gait periods before the end (or the fall),
     each with its time after the settle (the time axis of joints.png)."""
-    from gaitgen.robots import load
     from gaitgen.sim.render import draw_text, frames, save_image
 
     end = tracking.last_standing
@@ -173,7 +172,7 @@ def _filmstrip(path: Path, result, tracking: Tracking) -> None:
     span = int(round(FILMSTRIP_PERIODS * 2 * np.pi * result.tau / dt))
     picks = np.linspace(max(end - span, 0), end, FILMSTRIP_FRAMES).round().astype(int)
     images = [draw_text(image, [(6, 6, f"t = {tracking.time[k]:.2f} s")], size=15)
-              for k, image in zip(picks, frames(load(), tracking.qpos[picks], width=320, height=400))]
+              for k, image in zip(picks, frames(result.robot, tracking.qpos[picks], width=320, height=400))]
     save_image(np.concatenate(images, axis=1), path)
 
 

@@ -80,14 +80,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace, out_dir: Path) -> dict[str, Any]:
     from gaitgen.control.timeline import EpisodeConfig
     from gaitgen.results import read_result
-    from gaitgen.robots import load
 
-    robot = load()
-    dt = robot.biped.physics.control_period
     results = [read_result(path) for path in args.result]
+    robot = results[0].robot
+    dt = robot.biped.physics.control_period
     starts = [args.start] * len(results)
     if args.contrast != "none":
-        results.append(read_result(args.contrast))
+        results.append(read_result(args.contrast, robot.biped.name))
         starts.append(args.contrast_start)
     settle_s = results[0].settle_s
     for result in results:

@@ -5,7 +5,6 @@
 - `services`: ALMotion and ALMemory over `qi` in front of it, and `serve` (`gaitgen naoqi-sim`);
 - `link`: a client session with a timeout on every call (a hung or lost robot raises `RobotLost`);
 - `plan`: the commands a deploy will send, checked before anything moves;
-- `live`: a gait tick by tick from live readings by ALMemory key (deploy; PyBullet's closed loop);
 - `deploy`: the one code path that runs a gait on a real Nao or on naoqi-sim (`gaitgen deploy`).
 
 `qi` (the `gaitgen[nao]` extra) is imported only by `services` and `link`.

@@ -8,7 +8,6 @@ from pathlib import Path
 import numpy as np
 
 from gaitgen.results import Result
-from gaitgen.robots import load
 from gaitgen.sensing.posture import heading
 from gaitgen.sim.evaluate import Evaluator
 from gaitgen.sim.render import frame_stride
@@ -20,7 +19,7 @@ from gaitgen.storage import atomic_write
 
 def replay(result: Result, seconds: float, keep_qpos: bool = False) -> tuple[Metrics, Trajectories]:
     """Metrics (and the trajectories) of the result's gait over `seconds` of episode."""
-    evaluator = Evaluator(load(), result.gait, result.oscillator, result.episode(seconds), workers=1)
+    evaluator = Evaluator(result.robot, result.gait, result.oscillator, result.episode(seconds), workers=1)
     try:
         traj = evaluator.trajectories(result.genes[None], keep_qpos=keep_qpos)
         return evaluator.score(traj), traj
@@ -32,7 +31,7 @@ def replay_trials(result: Result, seconds: float, count: int, seed: int, workers
     """The result from `count` perturbed starts over `seconds` (`sim.trials`: joint angles + N(0, 1e-4
     rad) drawn from (seed, k), the last with the solver's warm start kept): survived, and the median
     and minimum of speed, yaw rate and fitness."""
-    evaluator = Evaluator(load(), result.gait, result.oscillator, result.episode(seconds), workers=workers)
+    evaluator = Evaluator(result.robot, result.gait, result.oscillator, result.episode(seconds), workers=workers)
     try:
         return {**summary(evaluator.trials(result.genes, seconds, count, [seed])), "trial_seed": seed}
     finally:
@@ -41,7 +40,7 @@ def replay_trials(result: Result, seconds: float, count: int, seed: int, workers
 
 def replay_commands(result: Result, seconds: float) -> tuple[Metrics, Trajectories, np.ndarray]:
     """`replay` keeping every qpos, and the servo commands of the gait's joints per tick (ticks, joints)."""
-    evaluator = Evaluator(load(), result.gait, result.oscillator, result.episode(seconds), workers=1)
+    evaluator = Evaluator(result.robot, result.gait, result.oscillator, result.episode(seconds), workers=1)
     try:
         genes = result.genes[None]
         traj = evaluator.trajectories(genes, keep_qpos=True)
@@ -57,7 +56,7 @@ def tick_table(result: Result, traj: Trajectories, commands: np.ndarray) -> tupl
     which the robot fell ends at the fall's step, so the last row's x and t are those the
     metrics score (distance, fall time). t_s counts from the end of the settle (negative before).
     """
-    robot = load()
+    robot = result.robot
     sub = robot.control_substeps
     qpos = traj.qpos[0]
     ticks = min(len(commands), qpos.shape[0] // sub)

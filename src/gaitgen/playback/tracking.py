@@ -9,7 +9,6 @@ import numpy as np
 
 from gaitgen.plotting import pyplot
 from gaitgen.results import Result
-from gaitgen.robots import load
 from gaitgen.sim.evaluate import Evaluator
 
 
@@ -37,7 +36,7 @@ class Tracking:
 
 def track(result: Result, seconds: float) -> Tracking:
     """Replay `seconds` after the settle; commands and the angles reached at the end of each tick."""
-    robot = load()
+    robot = result.robot
     config = result.episode(seconds)
     evaluator = Evaluator(robot, result.gait, result.oscillator, config, workers=1)
     try:
