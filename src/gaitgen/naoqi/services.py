@@ -239,5 +239,6 @@ def serve(robot: RobotModel, url: str, seconds: float | None, on_ready: Callable
     summary = {"url": url, "seconds": round(sim.time_s, 3), **sim.timing(), "fell": sim.fell,
                "motion_calls": len([c for c in calls if not c.startswith("ALMemory.")])}
     if video is not None:
-        summary.update(video=str(video), video_frames=save_video(frames(robot, sim.film), video, VIDEO_FPS))
+        count = save_video(frames(robot, sim.film), video, VIDEO_FPS, total=len(sim.film))
+        summary.update(video=str(video), video_frames=count)
     return summary
