@@ -23,8 +23,13 @@ ROBOT = load(DEFAULT_ROBOT)
 DT = ROBOT.biped.physics.control_period
 
 
+def open_loop(commands: dict) -> dict:
+    """The commands a schedule's union holds when it names no closed-loop one."""
+    return {name: result for name, result in commands.items() if not result.gait.closed_loop}
+
+
 def _raw_targets(plan: dict[int, str], ticks: int) -> tuple[steer.Driver, np.ndarray]:
-    driver = steer.Driver(ROBOT, blocks(drive_commands()))
+    driver = steer.Driver(ROBOT, blocks(open_loop(drive_commands())))
     raw = []
     for tick in range(ticks):
         if tick in plan:
@@ -67,7 +72,7 @@ def test_a_switch_keeps_every_raw_cpg_target_continuous(monkeypatch) -> None:
 def test_a_gait_runs_on_its_own_limit_cycle_and_the_driver_sends_what_the_robot_takes() -> None:
     """After the fade-in the union's oscillators of a command swing as its result's own CPG does;
     every servo command vector is in range and within a tick's max-speed step of the last."""
-    driver = steer.Driver(ROBOT, blocks(drive_commands()))
+    driver = steer.Driver(ROBOT, blocks(open_loop(drive_commands())))
     assert np.array_equal(driver.step(), ROBOT.stand_ctrl)  # stopped at the start: the stand pose
     driver.command("left")
     raw, sent = [], []
@@ -172,3 +177,25 @@ def test_a_turn_after_a_walk_turns_at_about_the_commanded_rate(capsys, command, 
     turn = summary["segments"][1]
     assert turn["speed"] == 0.5 and sign * turn["yaw_rate"] == pytest.approx(0.5, rel=0.35)
     assert summary["speed_units"][command] == "rad/s"
+
+
+def test_a_closed_loop_result_is_driven_in_a_schedule(capsys) -> None:
+    """forward-feedback (the shipped frontal-feedback: reflexes and a contact pull) in a schedule: the
+    drive runs in the closed loop, reading the robot's sensors, and walks as its feedback makes it."""
+    import dataclasses
+
+    from gaitgen.drive.run import run_driver, schedule_source
+
+    source = schedule_source(ROBOT, read_schedule("0:forward-feedback"), 8.0, {})
+    assert source.keys  # it reads sensors
+    assert main(["drive", "0:forward-feedback", "--seconds", "8", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert not out["fell"] and out["segments"][0]["vx"] > 0.2, out
+    # without its reflexes (the same CPG, open loop) the same schedule walks otherwise
+    own = blocks({"forward-feedback": drive_commands()["forward-feedback"]})["forward-feedback"]
+    deaf = steer.Driver(ROBOT, {"forward-feedback": dataclasses.replace(own, feedback=None, keys=())})
+    heard = steer.Driver(ROBOT, {"forward-feedback": own})
+    plan = {0: ("forward-feedback", None)}
+    with_reflexes, without = (run_driver(ROBOT, d, plan, 8.0) for d in (heard, deaf))
+    assert not deaf.keys and heard.keys
+    assert not np.array_equal(np.nan_to_num(with_reflexes.torso), np.nan_to_num(without.torso))

@@ -15,7 +15,7 @@ import pytest
 
 from gaitgen.cli import build_parser, main
 from gaitgen.cli.support import print_pairs
-from gaitgen.control.steer import SpeedMap
+from gaitgen.control.blocks import SpeedMap
 from gaitgen.drive.schedule import read_schedule
 from gaitgen.errors import UsageError
 from gaitgen.options import MAX_SECONDS, number

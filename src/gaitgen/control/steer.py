@@ -35,16 +35,15 @@ send them one a tick.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
 
 import numpy as np
 
+from gaitgen.control.blocks import Block, Params, SpeedMap
 from gaitgen.control.shaping import CommandShaper
 from gaitgen.cpg import LimitCycle
-from gaitgen.cpg.base import Oscillator
 from gaitgen.errors import UsageError
-from gaitgen.options import inward
 from gaitgen.robots import RobotModel
+from gaitgen.sensing.state import columns
 
 STOP = "stop"
 MORPH_S = 1.0  # s: a switch
@@ -56,85 +55,12 @@ offset k of the way from the stand pose to the gait's: a forward walk leans less
 FOLLOW_RATE = 1e3  # 1/s: the oscillator's own smoothing of energy, made instant so the morph is the path
 
 
-@dataclass(frozen=True)
-class Params:
-    """One parameter set over the union's oscillators, (n,) vectors and (n, n) matrices."""
-
-    tau: float
-    amplitude: np.ndarray
-    offset: np.ndarray
-    a: np.ndarray
-    b: np.ndarray
-    gate: np.ndarray
-
-    def toward(self, other: Params, s: float, gate: np.ndarray) -> Params:
-        """Part of the way to `other`: s of it, each joint's gate gate[j] of it."""
-        mixed = [mine + s * (theirs - mine) for mine, theirs in zip(self._fields(), other._fields())]
-        mixed[-1] = self.gate + gate * (other.gate - self.gate)
-        return Params(*mixed)
-
-    def _fields(self) -> tuple:
-        return self.tau, self.amplitude, self.offset, self.a, self.b, self.gate
-
-
-@dataclass(frozen=True)
-class Block:
-    """One result's CPG in its own index space (its gait's oscillator order)."""
-
-    joints: tuple[str, ...]
-    tau: float
-    amplitude: np.ndarray
-    offset: np.ndarray
-    phase: np.ndarray
-    a: np.ndarray
-    b: np.ndarray
-    alpha: float
-    settle_s: float  # how its episodes faded the CPG in from the stand pose: a start from a standstill does the same
-
-    @classmethod
-    def of(cls, name: str, joints: tuple[str, ...], cpg: Oscillator, settle_s: float) -> Block:
-        """A gait's CPG (population 1, what `Genome.build` made of its genes) read back from the
-        oscillator: the one place that turns genes into a network stays `gaits/genes.py`."""
-        if not isinstance(cpg, LimitCycle):
-            raise UsageError(f"result {name}: a drive command needs a limit-cycle gait, not {type(cpg).__name__}")
-        x, v = cpg.state()  # on the cycle after construction: x^2 + v^2 = E
-        a, b, alpha = cpg.weights()
-        return cls(tuple(joints), float(np.ravel(cpg.tau)[0]), np.sqrt(x[0] ** 2 + v[0] ** 2), cpg.targets()[0] - x[0],
-                   cpg.phases()[0], a[0], b[0], float(alpha[0]), settle_s)
-
-
-@dataclass(frozen=True)
-class SpeedMap:
-    """A command's steady speed (m/s along its gait's direction, rad/s for a turn) against the scale of one knob,
-    the monotone part only, `speeds` increasing; the range it covers is the shipped range."""
-
-    command: str
-    knob: str  # one of KNOBS
-    scales: np.ndarray
-    speeds: np.ndarray
-    unit: str = "m/s"  # rad/s for a turning gait: its yaw rate the way it turns
-
-    @property
-    def range(self) -> tuple[float, float]:
-        return float(self.speeds[0]), float(self.speeds[-1])
-
-    def scale(self, speed: float) -> float:
-        low, high = self.range
-        if not np.isfinite([low, high]).all():
-            raise UsageError(f"{self.command}@{speed:g}: {self.command} has no shipped speed range (it fell at "
-                             "every scale in the speed map)")
-        if not low - 1e-9 <= speed <= high + 1e-9:
-            shown = inward(low, high)
-            raise UsageError(f"{self.command}@{speed:g}: speed outside the shipped range of {self.command}, "
-                             f"{shown[0]} to {shown[1]} {self.unit}")
-        return float(np.interp(speed, self.speeds, self.scales))
-
-
 class Driver:
-    """One robot's CPG on command, a `Controller` (one row, open loop): `command()` switches, each
-    call gives a control tick's servo commands."""
+    """One robot's CPG on command, a `Controller` (one row): `command()` switches, each call gives a
+    control tick's servo commands. It reads the readings its closed-loop commands' reflexes take
+    (`keys`; none: open loop), each reflex weighted by its command's gate."""
 
-    rows, keys = 1, ()
+    rows = 1
 
     def __init__(self, robot: RobotModel, commands: Mapping[str, Block],
                  speeds: Mapping[str, SpeedMap] | None = None) -> None:
@@ -143,6 +69,7 @@ class Driver:
         self.robot, self.speeds = robot, dict(speeds or {})
         self.dt = robot.biped.physics.control_period
         self._blocks = dict(commands)
+        self.keys = tuple(dict.fromkeys(key for block in self._blocks.values() for key in block.keys))
         joints: list[str] = []
         for block in self._blocks.values():
             joints += [j for j in block.joints if j not in joints]
@@ -166,6 +93,8 @@ class Driver:
         self._gait: str | None = None  # the gait the parameters go to (None: stopping or stopped)
         self._pending: tuple[str, Params] | None = None  # the gait to go on to once a stop is over
         self.current: tuple[str, float | None] = (STOP, None)
+        self._reflexes = [(self._at(b), columns(self.keys, b.keys), b.feedback) for b in self._blocks.values()
+                          if b.feedback is not None]
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -251,16 +180,31 @@ class Driver:
         return self._now.offset + self._now.gate * self._cpg.targets()[0]
 
     def __call__(self, tick: int, readings: np.ndarray | None = None) -> np.ndarray:
-        """The servo commands (1, nu) of the next tick (`tick` counts along; the driver keeps its own)."""
-        return self.step()[None]
+        """The servo commands (1, nu) of the next tick (`tick` counts along; the driver keeps its own),
+        with its reflexes on `readings` (1, keys); without readings, the open-loop part."""
+        pull, offset = self._feedback(readings) if readings is not None and self._reflexes else (None, None)
+        return self.step(pull, offset)[None]
+
+    def _feedback(self, readings: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Each closed-loop command's contact pull (on its own oscillators) and reflex offsets, times its gate."""
+        pull, offset = np.zeros((1, len(self.joints))), np.zeros((1, self.robot.model.nu))
+        for own, wanted, reflex in self._reflexes:
+            gate = float(self._now.gate[own].mean())
+            s, extra = reflex(readings[:, wanted], _Part(self._cpg, own))
+            if s is not None:
+                pull[:, own] += gate * s
+            if extra is not None:
+                offset += gate * extra
+        return pull, offset
 
     def stop(self) -> float:
         """`stop`: the posture to the stand pose, then the swing out; how long that takes (s)."""
         self.command(STOP)
         return POSTURE_S + MORPH_S
 
-    def step(self) -> np.ndarray:
-        """The servo command vector (nu,) of this tick; then the CPG advances one tick."""
+    def step(self, pull: np.ndarray | None = None, offset: np.ndarray | None = None) -> np.ndarray:
+        """The servo command vector (nu,) of this tick (plus reflex `offset`); then the CPG advances one
+        tick (with input `pull`)."""
         if self._now is self._to and self._pending is not None:  # stopped for a change of gait: go on
             (self._gait, self._to), self._pending = self._pending, None
             self._switch = self.tick
@@ -269,8 +213,8 @@ class Driver:
             self._now = self._morphed((self.tick - self._switch) * self.dt)
             now = self._now
             self._cpg.set_params(tau=[now.tau], energy=now.amplitude[None] ** 2, a=now.a[None], b=now.b[None])
-        command = self._shaper(self.tick, self.targets()[None])[0]
-        self._cpg.step(self.dt)
+        command = self._shaper(self.tick, self.targets()[None], offset)[0]
+        self._cpg.step(self.dt, pull)
         self.tick += 1
         return command
 
@@ -292,6 +236,20 @@ class Driver:
 
     def _at(self, block: Block) -> np.ndarray:
         return np.array([self._index[j] for j in block.joints], dtype=int)
+
+
+class _Part:
+    """Some oscillators of the union as a CPG of their own (what a command's reflex reads of it)."""
+
+    def __init__(self, cpg: LimitCycle, own: np.ndarray) -> None:
+        self._cpg, self._own = cpg, own
+
+    def phases(self) -> np.ndarray:
+        return self._cpg.phases()[:, self._own]
+
+    def state(self) -> tuple[np.ndarray, np.ndarray]:
+        x, v = self._cpg.state()
+        return x[:, self._own], v[:, self._own]
 
 
 def _ease(u):

@@ -24,15 +24,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gaitgen.control.blocks import Block, SpeedMap
 from gaitgen.control.gait import GaitController, command_chunks
-from gaitgen.control.steer import KNOBS, STOP, Block, Driver, SpeedMap
+from gaitgen.control.steer import KNOBS, STOP, Driver
 from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.cpg import LimitCycle
 from gaitgen.drive.schedule import Segment, drive_commands
 from gaitgen.results import Result
 from gaitgen.robots import RobotModel
 from gaitgen.sensing.posture import heading_track
-from gaitgen.sim.engine import Engine
+from gaitgen.sim.engine import Engine, closed_loop
 from gaitgen.sim.task import Task
 from gaitgen.sim.trajectories import Trajectories
 
@@ -61,14 +62,15 @@ class DriveRun:
 
 
 class ScheduleController:
-    """A Driver on its plan {tick: (command, speed)}: a `Controller` (one row, open loop) that
+    """A Driver on its plan {tick: (command, speed)}: a `Controller` (one row) that
     `gaitgen drive` simulates and `gaitgen deploy --schedule` sends a robot."""
 
-    rows, keys = 1, ()
+    rows = 1
 
     def __init__(self, robot: RobotModel, driver: Driver, plan: dict[int, tuple[str, float | None]],
                  seconds: float) -> None:
         self.robot, self.driver, self.plan = robot, driver, plan
+        self.keys = driver.keys  # what its closed-loop commands' reflexes read; () for open loop
         self.dt = robot.biped.physics.control_period
         self.ticks = int(round(seconds / self.dt))
         self.joints = list(driver.joints)
@@ -81,7 +83,7 @@ class ScheduleController:
     def __call__(self, tick: int, readings: np.ndarray | None = None) -> np.ndarray:
         if tick in self.plan:
             self.driver.command(*self.plan[tick])
-        return self.driver(tick, None)
+        return self.driver(tick, readings)
 
     def stop(self) -> float:
         """`stop`: the posture to the stand pose, then the swing out; how long that takes (s)."""
@@ -91,26 +93,41 @@ class ScheduleController:
 def schedule_source(robot: RobotModel, segments: tuple[Segment, ...], seconds: float, speeds: dict[str, SpeedMap],
                     commands: Mapping[str, Result] | None = None) -> ScheduleController:
     """The schedule's source (of the shipped `commands` unless given); every speed is checked
-    against its map before anything runs."""
+    against its map before anything runs. The driver's union holds every open-loop command and the
+    closed-loop ones the schedule names (each gait in the union shapes the hidden oscillators the
+    others run on, so an unused closed-loop command is left out rather than changing them)."""
     for segment in segments:
         if segment.speed is not None:
             speeds[segment.command].scale(segment.speed)  # refuses a speed outside the shipped range
     dt = robot.biped.physics.control_period
     plan = {int(round(s.at / dt)): (s.command, s.speed) for s in segments}
-    return ScheduleController(robot, Driver(robot, blocks(commands or drive_commands()), speeds), plan, seconds)
+    named = {s.command for s in segments}
+    union = {name: result for name, result in (commands or drive_commands()).items()
+             if not result.gait.closed_loop or name in named}
+    return ScheduleController(robot, Driver(robot, blocks(union), speeds), plan, seconds)
 
 
 def blocks(commands: Mapping[str, Result]) -> dict[str, Block]:
-    """Each command's result as the driver's building block (its CPG read back, `Block.of`)."""
-    return {name: Block.of(result.name, result.gait.joints, result.cpg(), result.settle_s)
-            for name, result in commands.items()}
+    """Each command's result as the driver's building block (its CPG read back, `Block.of`; a
+    closed-loop result's reflexes and the readings they take, as its own controller has them)."""
+    out = {}
+    for name, result in commands.items():
+        controller = result.controller(result.robot, result.episode(1.0))
+        out[name] = Block.of(result.name, result.gait.joints, result.cpg(), result.settle_s, controller.reflex,
+                             controller.keys)
+    return out
 
 
 def run_driver(robot: RobotModel, driver: Driver, plan: dict[int, tuple[str, float | None]], seconds: float,
                keep_qpos: bool = False) -> Trajectories:
-    """The driver given its plan {tick: (command, speed)}, its commands streamed into the engine chunk by chunk."""
+    """The driver given its plan {tick: (command, speed)}: its commands streamed into the engine chunk
+    by chunk, or, with a closed-loop command among them, in the closed loop (its reflexes read the
+    robot's sensors every tick)."""
     config = EpisodeConfig(episode_s=seconds, settle_s=0.0)  # the driver starts at the stand pose itself
-    chunks = command_chunks(robot, ScheduleController(robot, driver, plan, seconds), config)
+    controller = ScheduleController(robot, driver, plan, seconds)
+    if controller.keys:
+        return closed_loop(robot, controller, config, Task.of(robot), keep_qpos=keep_qpos)
+    chunks = command_chunks(robot, controller, config)
     with Engine(robot, 1) as engine:
         return engine.simulate(chunks, config, Task.of(robot), keep_qpos=keep_qpos, population=1)
 

@@ -8,7 +8,7 @@
     command = "forward"
     speed = 0.2          # optional, m/s along the gait's direction (rad/s for a turn)
 
-Commands are the shipped open-loop limit-cycle results of COMMAND_RESULTS (a command whose result is not
+Commands are the shipped limit-cycle results of COMMAND_RESULTS (a closed-loop one with its reflexes; a command whose result is not
 shipped is unknown) and `stop`. Everything that can be checked without simulating is checked
 here (`read_schedule`), so argparse refuses a bad schedule before anything runs; the speed
 ranges need the speed maps and are checked by `gaitgen.drive.run` before anything is written.
@@ -28,7 +28,7 @@ from gaitgen.options import MAX_SECONDS, out_of_bounds
 from gaitgen.results import Result, read_result, shipped_results
 
 COMMAND_RESULTS = {"forward": "frontal", "left": "lateral-left", "right": "lateral-right",
-                   "turn-left": "turn-left", "turn-right": "turn-right"}
+                   "turn-left": "turn-left", "turn-right": "turn-right", "forward-feedback": "frontal-feedback"}
 """Drive command -> shipped result (src/gaitgen/gaits/results/NAME.json)."""
 SPEED_COMMANDS = ("forward", "left", "right", "turn-left", "turn-right")
 """The commands that take @SPEED (m/s along their gait's direction, rad/s for a turn, through a measured speed map)."""
@@ -45,14 +45,14 @@ class Segment:
 
 @lru_cache(maxsize=1)
 def drive_commands() -> dict[str, Result]:
-    """The commands available now: each of COMMAND_RESULTS whose result is shipped, open loop and of
+    """The commands available now: each of COMMAND_RESULTS whose result is shipped and of
     limit-cycle oscillators (what one union network can hold)."""
     shipped = shipped_results()
     out = {}
     for command, name in COMMAND_RESULTS.items():
         if name in shipped:
             result = read_result(name)
-            if not result.gait.closed_loop and result.oscillator == "limit-cycle":
+            if result.oscillator == "limit-cycle":
                 out[command] = result
     return out
 

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from gaitgen.control.steer import SpeedMap
+from gaitgen.control.blocks import SpeedMap
 from gaitgen.drive.run import ScheduleController, schedule_source
 from gaitgen.drive.schedule import Segment, drive_commands
 from gaitgen.naoqi.deploy import Job
