@@ -12,6 +12,8 @@ PyBullet and, over `qi`, from ALMemory on the robot:
 
 from __future__ import annotations
 
+from gaitgen.robots import RobotModel
+
 DEVICE = "Device/SubDeviceList"
 FSR_CELLS = {"FL": "FrontLeft", "FR": "FrontRight", "RL": "RearLeft", "RR": "RearRight"}
 
@@ -30,3 +32,16 @@ def fsr_key(foot: str, cell: str) -> str:
 
 
 FALL_KEY = "gaitgen/Fallen"  # not a NAOqi key: naoqi-sim's fall flag (the robot's own is ALMotion's robotIsFallen)
+
+
+def sensor_keys(robot: RobotModel, accelerometer: bool = True) -> tuple[str, ...]:
+    """Every reading of `robot`, in the one order every reader fills (MuJoCo's sensors, states, a race
+    scene, PyBullet): the hinges' angles, each foot's FSR cells and their total, the torso angles,
+    the gyroscope and, where it is read, the accelerometer."""
+    keys = [joint_key(j.name) for j in robot.biped.hinges]
+    for side, foot in zip(("LFoot", "RFoot"), robot.biped.feet):
+        keys += [fsr_key(side, FSR_CELLS[name[-2:]]) for name, _, _ in foot.fsr] + [fsr_key(side, "TotalWeight")]
+    keys += [inertial_key(f"Angle{a}") for a in "XYZ"] + [inertial_key(f"Gyroscope{a}") for a in "XYZ"]
+    if accelerometer:
+        keys += [inertial_key(f"Accelerometer{a}") for a in "XYZ"]
+    return tuple(keys)

@@ -13,7 +13,7 @@ import mujoco
 import numpy as np
 
 from gaitgen.robots import RobotModel
-from gaitgen.sensing.keys import FSR_CELLS, fsr_key, inertial_key, joint_key
+from gaitgen.sensing.keys import sensor_keys
 
 
 class Sensors:
@@ -26,30 +26,20 @@ class Sensors:
         adr = lambda name: int(model.sensor(name).adr[0])  # noqa: E731
         self.joint_names = tuple(j.name for j in robot.biped.hinges)
         self._joints = np.array([adr(f"q_{name}") for name in self.joint_names])
-        self._fsr: list[tuple[str, np.ndarray]] = []
-        fsr_keys = []
-        for side, foot in zip(("LFoot", "RFoot"), robot.biped.feet):
-            cells = np.array([adr(name) for name, _, _ in foot.fsr])
-            self._fsr.append((side, cells))
-            fsr_keys += [fsr_key(side, FSR_CELLS[name[-2:]]) for name, _, _ in foot.fsr]
-            fsr_keys.append(fsr_key(side, "TotalWeight"))
+        self._fsr: list[np.ndarray] = []
+        for foot in robot.biped.feet:
+            self._fsr.append(np.array([adr(name) for name, _, _ in foot.fsr]))
         self._gyro = adr("gyro") + np.arange(3)
         self._accel = adr("accelerometer") + np.arange(3)
         self._quat = adr("orientation") + np.arange(4)
-        self.keys: tuple[str, ...] = (
-            *(joint_key(name) for name in self.joint_names),
-            *fsr_keys,
-            *(inertial_key(f"Angle{axis}") for axis in "XYZ"),
-            *(inertial_key(f"Gyroscope{axis}") for axis in "XYZ"),
-            *(inertial_key(f"Accelerometer{axis}") for axis in "XYZ"),
-        )
+        self.keys = sensor_keys(robot)
         self.index = {key: k for k, key in enumerate(self.keys)}
 
     def read(self, data: mujoco.MjData) -> np.ndarray:
         """Every key's value now, in `keys` order (the sensors must have been computed: mj_step or mj_forward)."""
         values = data.sensordata
         parts = [values[self._joints]]
-        for _, cells in self._fsr:
+        for cells in self._fsr:
             kg = np.maximum(values[cells], 0.0) / self.gravity
             parts += [kg, [kg.sum()]]
         parts += [torso_angles(values[self._quat]), values[self._gyro], values[self._accel]]

@@ -13,7 +13,7 @@ import mujoco
 import numpy as np
 
 from gaitgen.robots import RobotModel
-from gaitgen.sensing.keys import FSR_CELLS, fsr_key, inertial_key, joint_key
+from gaitgen.sensing.keys import sensor_keys
 from gaitgen.sensing.sensors import torso_angles
 
 FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS
@@ -47,12 +47,9 @@ def state_of(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
 
 
 def state_keys(robot: RobotModel) -> tuple[str, ...]:
-    """The ALMemory keys a closed loop reads, in the order of `StateSensors.read`."""
-    keys = [joint_key(j.name) for j in robot.biped.hinges]
-    for side, foot in zip(("LFoot", "RFoot"), robot.biped.feet):
-        keys += [fsr_key(side, FSR_CELLS[name[-2:]]) for name, _, _ in foot.fsr] + [fsr_key(side, "TotalWeight")]
-    keys += [inertial_key(f"Angle{a}") for a in "XYZ"] + [inertial_key(f"Gyroscope{a}") for a in "XYZ"]
-    return tuple(keys)
+    """The ALMemory keys a closed loop reads, in the order of `StateSensors.read`: `sensor_keys`
+    but the accelerometer (it needs another dynamics pass)."""
+    return sensor_keys(robot, accelerometer=False)
 
 
 def touch_model(robot: RobotModel) -> mujoco.MjModel:
