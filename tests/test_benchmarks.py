@@ -1,0 +1,59 @@
+"""The benchmark scripts still run against the current package: nothing imports them, so an API
+change leaves them stale unless a test starts every one of them."""
+
+from __future__ import annotations
+
+import math
+import re
+import runpy
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+BENCHMARKS = Path(__file__).parents[1] / "benchmarks"
+SCRIPTS = sorted(BENCHMARKS.glob("*.py"))
+# Scripts with no argument parser: `--help` would run the whole study (minutes), so only their imports are checked.
+NO_HELP = {"timestep.py"}
+TIMEOUT_S = 60
+ROW = re.compile(r"^\| ([\d.]+) \| (\w+) \| (-?[\d.]+) \| ([\d.]+) \| ([+-][\d.]+) \| (no|at [\d.]+ s) \|$")
+
+
+def run(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, *args], check=False, capture_output=True, text=True,
+                          timeout=TIMEOUT_S, cwd=BENCHMARKS.parent)
+
+
+def test_there_are_scripts_and_the_exceptions_exist() -> None:
+    names = {p.name for p in SCRIPTS}
+    assert {"ray_vs_local.py", "transfer.py"} <= names
+    assert NO_HELP <= names, "a script in NO_HELP is gone: drop it from the list"
+
+
+@pytest.mark.parametrize("script", [p for p in SCRIPTS if p.name not in NO_HELP], ids=lambda p: p.name)
+def test_script_help_exits_0(script: Path) -> None:
+    """--help imports everything the script needs (without Ray starting: ray_vs_local imports it lazily)."""
+    done = run(str(script), "--help")
+    assert done.returncode == 0, done.stderr
+    assert "usage:" in done.stdout
+
+
+@pytest.mark.parametrize("script", SCRIPTS, ids=lambda p: p.name)
+def test_script_imports(script: Path) -> None:
+    """Its module-level imports resolve (run_path with another run name: main() does not start)."""
+    done = run("-c", f"import runpy; runpy.run_path({str(script)!r}, run_name='benchmark')")
+    assert done.returncode == 0, done.stderr
+
+
+def test_transfer_quick_prints_a_row_of_figures_per_setting() -> None:
+    settings = runpy.run_path(str(BENCHMARKS / "transfer.py"), run_name="benchmark")["SETTINGS"]
+    done = run(str(BENCHMARKS / "transfer.py"), "--quick")
+    assert done.returncode == 0, done.stderr
+    lines = done.stdout.strip().splitlines()
+    assert lines[0].startswith("| step (ms) | integrator | speed (m/s) |")
+    rows = [ROW.match(line) for line in lines[2:]]
+    assert all(rows), done.stdout
+    assert [(float(m[1]) / 1e3, m[2]) for m in rows] == [(pytest.approx(s), i) for s, i in settings]
+    assert all(math.isfinite(float(m[k])) for m in rows for k in (3, 4, 5))
+    assert float(rows[0][3]) > 0.1 and rows[0][6] == "no", "the test walk walks at the 5 ms baseline"
