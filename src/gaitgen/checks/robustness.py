@@ -64,7 +64,7 @@ class Case:
     phase: int = -1
 
 
-def heading(result: Result) -> float:
+def target_heading(result: Result) -> float:
     target = result.gait.target
     return float(np.arctan2(target[1], target[0]))
 
@@ -79,7 +79,7 @@ def push_times(result: Result, seconds: float) -> list[float]:
 
 def suite(result: Result, seconds: float) -> list[Case]:
     """Every case of the standard suite, the nominal world first."""
-    psi = heading(result)
+    psi = target_heading(result)
     cases = [Case("nominal", "nominal", 0.0, World())]
     for k, at in enumerate(push_times(result, seconds)):
         for direction, degrees in DIRECTIONS.items():

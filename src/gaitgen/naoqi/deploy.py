@@ -43,7 +43,7 @@ from gaitgen.naoqi.link import QiLink, RobotLost, RobotRefused
 from gaitgen.naoqi.plan import Plan, sent_joints
 from gaitgen.robots import RobotModel
 from gaitgen.sensing.keys import fsr_key, inertial_key
-from gaitgen.sensing.posture import FALL_TILT_RAD
+from gaitgen.sensing.posture import FALL_TILT_RAD, tilt_of_angles
 from gaitgen.sensing.state import columns
 
 STAND_S = 2.0
@@ -131,7 +131,7 @@ def check_standing(url: str, robot: RobotModel, readings: dict[str, float]) -> N
 
 def posture_fault(roll: float, pitch: float, feet_kg: float, mass_kg: float) -> str | None:
     """What is wrong with the posture read from the IMU's angles and the feet's FSRs (None: upright, on its feet)."""
-    lean = tilt(roll, pitch)
+    lean = tilt_of_angles(roll, pitch)
     if lean > UPRIGHT_TILT_RAD:
         return f"its torso is {np.rad2deg(lean):.0f} deg from upright (at most {np.rad2deg(UPRIGHT_TILT_RAD):.0f})"
     if feet_kg < ON_FEET_SHARE * mass_kg:
@@ -145,11 +145,6 @@ def _served(link: QiLink, key: str) -> bool:
         return isinstance(link.call(link.memory, "getData", key), (int, float))
     except RobotRefused:
         return False
-
-
-def tilt(roll: float, pitch: float) -> float:
-    """Torso tilt from the vertical, from the IMU's AngleX (roll) and AngleY (pitch)."""
-    return float(np.arccos(np.clip(np.cos(roll) * np.cos(pitch), -1.0, 1.0)))
 
 
 class _Signals:
@@ -219,7 +214,7 @@ def _run(link: QiLink, plan: Job, signals: _Signals) -> dict[str, Any]:
         if fade_end is not None and (k >= fade_end or signals.count > 1):
             break
         readings = np.array(link.call(link.memory, "getListData", keys), dtype=float)
-        if tilt(readings[0], readings[1]) > FALL_TILT_RAD:
+        if tilt_of_angles(readings[0], readings[1]) > FALL_TILT_RAD:
             summary.update(fell=True, stopped_by="fall", seconds=round(time.perf_counter() - t0, 3))
             summary["distance_m"] = _distance(link, plan, start)
             break

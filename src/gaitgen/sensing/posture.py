@@ -18,6 +18,11 @@ def tilt(quat: np.ndarray) -> np.ndarray:
     return np.arccos(np.clip(up_z, -1.0, 1.0))
 
 
+def tilt_of_angles(roll: float, pitch: float) -> float:
+    """`tilt` from the IMU's AngleX (roll) and AngleY (pitch), as a robot's ALMemory gives them."""
+    return float(np.arccos(np.clip(np.cos(roll) * np.cos(pitch), -1.0, 1.0)))
+
+
 def heading(quat: np.ndarray) -> np.ndarray:
     """Yaw of the torso's forward (x) axis projected on the floor, radians."""
     w, x, y, z = np.moveaxis(quat, -1, 0)
