@@ -15,7 +15,7 @@ import pytest
 BENCHMARKS = Path(__file__).parents[1] / "benchmarks"
 SCRIPTS = sorted(BENCHMARKS.glob("*.py"))
 # Scripts with no argument parser: `--help` would run the whole study (minutes), so only their imports are checked.
-NO_HELP = {"timestep.py"}
+NO_HELP: set[str] = set()
 TIMEOUT_S = 60
 ROW = re.compile(r"^\| ([\d.]+) \| (\w+) \| (-?[\d.]+) \| ([\d.]+) \| ([+-][\d.]+) \| (no|at [\d.]+ s) \|$")
 
