@@ -64,7 +64,7 @@ def test_a_switch_keeps_every_raw_cpg_target_continuous(monkeypatch) -> None:
     for tick, name in PLAN.items():  # every switch moved something
         assert np.abs(raw[tick + 300] - raw[tick]).max() > 0.05, name
     monkeypatch.setattr(steer, "MORPH_S", 0.01)
-    monkeypatch.setattr(steer, "POSTURE_S", 0.01)
+    monkeypatch.setattr(steer, "STOP_S", 0.01)
     _, instant = _raw_targets(PLAN, 2000)
     assert (np.abs(np.diff(instant, axis=0)) / bound).max() > 3.0
 

@@ -152,8 +152,9 @@ def test_exported_shipped_frontal_starts_at_stand_and_walks_in_its_check(robot, 
 
 
 def test_export_that_falls_is_refused_and_not_written(tmp_path, capsys):
-    out = tmp_path / "walk.motion"  # 40 ms keyframes, linear in between: the shipped frontal falls
-    assert main(["export", "frontal", "--motion", str(out), "--step-ms", "40", "--seconds", "10"]) == 2
+    out = tmp_path / "walk.motion"  # 40 ms keyframes, linear in between: the knife-edge walk falls
+    knife = Path(__file__).parent / "data" / "knife-edge-frontal.json"
+    assert main(["export", str(knife), "--motion", str(out), "--step-ms", "40", "--seconds", "10"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "fell at" in err and "not written" in err
     assert not list(tmp_path.iterdir())

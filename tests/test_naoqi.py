@@ -333,22 +333,28 @@ def test_deploy_drives_a_schedule_with_the_drive_controller(fresh) -> None:
 
 
 def test_a_schedule_out_of_range_is_refused_by_the_same_check_before_any_motion(sim) -> None:
-    """`deploy --schedule` runs deploy RESULT's refusal (`plan.check_stream`) on its whole stream before connecting."""
+    """`deploy --schedule` runs deploy RESULT's refusal (`plan.check_stream`) on its whole stream before
+    connecting. tests/data/lateral-left-past-its-hip-roll.json is a real lateral walk (the one shipped
+    before the perturbed-start checks) whose CPG asks RHipRoll past its range."""
+    from gaitgen.drive.schedule import read_schedule
+    from gaitgen.errors import UsageError
+    from gaitgen.naoqi.schedule import schedule_plan
+    from gaitgen.results import read_result
+    from gaitgen.robots import DEFAULT_ROBOT, load
+
+    past = ROOT / "tests" / "data" / "lateral-left-past-its-hip-roll.json"
     before = sim.calls()
-    done = subprocess.run(gaitgen("deploy", "--schedule", "0:left", "--url", sim.url), capture_output=True,
-                          text=True, env=ENV, cwd=ROOT, timeout=120)
-    assert done.returncode == 2 and done.stdout == "", done.stderr
-    assert len(done.stderr.strip().splitlines()) == 1 and "--schedule command left" in done.stderr
-    assert "RHipRoll to 0.428 rad, outside its range [-0.7905, 0.3794]" in done.stderr
-    assert sim.calls() == before  # nothing was sent
-    result = subprocess.run(gaitgen("deploy", "lateral-left", "--url", sim.url), capture_output=True, text=True,
+    result = subprocess.run(gaitgen("deploy", str(past), "--url", sim.url), capture_output=True, text=True,
                             env=ENV, cwd=ROOT, timeout=120)
+    assert result.returncode == 2 and result.stdout == "", result.stderr
+    assert "RHipRoll to 0.428 rad, outside its range [-0.7905, 0.3794]" in result.stderr
+    with pytest.raises(UsageError) as refused:  # the same walk as a schedule's "left"
+        schedule_plan(load(DEFAULT_ROBOT), read_schedule("0:left"), 6.0, {}, {"left": read_result(past)})
+    scheduled = str(refused.value)
+    assert len(scheduled.splitlines()) == 1 and "--schedule command left" in scheduled
     same = lambda err: err.split(": the gait sends ", 1)[1].split(" (first at")[0]  # noqa: E731
-    assert result.returncode == 2 and same(result.stderr) == same(done.stderr)  # one check, one wording
-    dry = subprocess.run(gaitgen("deploy", "--schedule", "0:left", "--dry-run"), capture_output=True, text=True,
-                         env=ENV, cwd=ROOT, timeout=120)
-    assert dry.returncode == 2 and "RHipRoll" in dry.stderr and dry.stdout == ""
-    assert sim.calls() == before
+    assert same(scheduled) == same(result.stderr)  # one check, one wording
+    assert sim.calls() == before  # nothing was sent
 
 
 def _limp_until_fallen(nao: NaoqiSim) -> None:

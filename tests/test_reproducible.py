@@ -55,3 +55,10 @@ def test_a_shipped_result_survives_20_perturbed_starts(name: str, capsys) -> Non
     assert main(["replay", name, "--trials", "20", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["trials"] == out["survived"] == 20, out
+
+
+@pytest.mark.parametrize("name", ["frontal", "turn-left"])
+def test_a_shipped_result_walks_300_s(name: str, capsys) -> None:
+    assert main(["replay", name, "--seconds", "300", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["fell"] is False and out["standing_s"] == 300.0

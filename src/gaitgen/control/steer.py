@@ -18,13 +18,13 @@ swing and couplings among themselves: their phases stay alive and locked, and a 
 target = stand + g (its CPG - stand), g rising 0 -> 1, the settle blend every replay starts with.
 
 A switch morphs every parameter, p(t) = p_from + s(t) (p_to - p_from), s a smoothstep, from the
-values of the tick it comes in (possibly mid-morph): over MORPH_S, except that gates closing wait:
-the posture goes to the stand pose first over POSTURE_S with the legs still stepping, then the
-swing is gated out over MORPH_S. That is `stop` (it keeps tau, swings and couplings running
-hidden). Gated out at once, the fast shipped forward walk fell forward every time (its walking
-posture is not a standing one); with the posture first it stopped from 61 of 61 start times
-(2 of 61 fell with a 1 s posture phase). A change from one gait to another is a stop, then the
-new gait's fade-in (MORPH_S). A speed change within a gait is one MORPH_S morph.
+values of the tick it comes in (possibly mid-morph): over MORPH_S, or, when gates close, over
+STOP_S: the swing gated out while the posture goes to the stand pose, together. That is `stop`
+(it keeps tau, swings and couplings running hidden). Measured on the shipped walks (forward, left,
+right, the turns at 0.6 rad/s, forward-feedback), each stopped at 4 times: together over 2 s
+none of the 24 stops fell; the posture first (1.5 s, legs stepping) and then the swing out (1 s),
+4 of the forward walk's 4 fell. A change from one gait to another is a stop, then the new gait's
+fade-in (MORPH_S). A speed change within a gait is one MORPH_S morph.
 
 Servo commands go through `CommandShaper` (clip to the joint ranges, slew at max speed per tick,
 the stand pose for joints outside the union), as every other command path's do. The driver holds
@@ -47,7 +47,7 @@ from gaitgen.sensing.state import columns
 
 STOP = "stop"
 MORPH_S = 1.0  # s: a switch
-POSTURE_S = 1.5  # s: the posture's part of a switch that closes gates (a stop), before they close
+STOP_S = 2.0  # s: a switch that closes gates (a stop): the swing out and the posture to the stand pose
 FLOOR_AMPLITUDE = 0.02  # rad: the least swing of a scaled gait, enough to keep a phase defined
 KNOBS = ("amplitude", "posture")
 """What a speed's scale k < 1 turns down: the command's swings (amplitudes x k), or its posture (each
@@ -200,7 +200,7 @@ class Driver:
     def stop(self) -> float:
         """`stop`: the posture to the stand pose, then the swing out; how long that takes (s)."""
         self.command(STOP)
-        return POSTURE_S + MORPH_S
+        return STOP_S
 
     def step(self, pull: np.ndarray | None = None, offset: np.ndarray | None = None) -> np.ndarray:
         """The servo command vector (nu,) of this tick (plus reflex `offset`); then the CPG advances one
@@ -223,16 +223,14 @@ class Driver:
         return Params(params.tau, params.amplitude, self._stand.copy(), params.a, params.b, np.zeros(len(self.joints)))
 
     def _morphed(self, elapsed: float) -> Params:
-        """The parameters `elapsed` seconds into the switch: all of them over MORPH_S; but if gates
-        close, those wait: everything else (their posture to the stand pose, with the swing still on)
-        goes over POSTURE_S, then they close over MORPH_S."""
+        """The parameters `elapsed` seconds into the switch, all of them together: over MORPH_S, or
+        STOP_S if gates close."""
         before, after = self._from, self._to
-        closing = after.gate < before.gate
-        first = POSTURE_S if closing.any() else self._morph_s
-        if elapsed >= first + MORPH_S * closing.any():
+        span = STOP_S if (after.gate < before.gate).any() else self._morph_s
+        if elapsed >= span:
             return after
-        s = _ease(elapsed / first)
-        return before.toward(after, float(s), np.where(closing, _ease((elapsed - first) / MORPH_S), s))
+        s = float(_ease(elapsed / span))
+        return before.toward(after, s, np.full_like(after.gate, s))
 
     def _at(self, block: Block) -> np.ndarray:
         return np.array([self._index[j] for j in block.joints], dtype=int)

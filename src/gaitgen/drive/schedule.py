@@ -22,7 +22,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
-from gaitgen.control.steer import MORPH_S, POSTURE_S, STOP
+from gaitgen.control.steer import MORPH_S, STOP, STOP_S
 from gaitgen.errors import UsageError
 from gaitgen.options import MAX_SECONDS, out_of_bounds
 from gaitgen.results import Result, read_result, shipped_results
@@ -143,12 +143,12 @@ def switch_s(before: Segment | None, segment: Segment) -> tuple[float, str]:
     if segment.command == STOP:
         if before is None or before.command == STOP:
             return 0.0, "none"
-        return POSTURE_S + MORPH_S, f"the stand posture over {POSTURE_S:g} s, then the swing out over {MORPH_S:g} s"
+        return STOP_S, f"the swing out and the stand posture over {STOP_S:g} s"
     fade_in = drive_commands()[segment.command].settle_s
     if before is None or before.command == STOP:
         return fade_in, f"{segment.command} fades in over its settle"
     if before.command != segment.command:
-        return POSTURE_S + MORPH_S + fade_in, f"a change of gait: a stop, then {segment.command} fades in"
+        return STOP_S + fade_in, f"a change of gait: a stop, then {segment.command} fades in"
     if before.speed == segment.speed:
         return 0.0, "none"
     return MORPH_S, "a speed change"
