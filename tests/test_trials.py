@@ -73,12 +73,12 @@ def test_the_champion_is_the_best_entry_that_survives_its_trials(robot) -> None:
     knife, walk = read_result(KNIFE), read_result(WALK)
     evaluator = Evaluator(robot, knife.gait, knife.oscillator, knife.episode(10), workers=2)
 
-    def entry(result, generation: int) -> dict:
+    def entry(result, generation: int, seconds: float) -> dict:
         return {"generation": generation, "genes": result.genes.tolist(), "metrics": result.data["metrics"],
-                "validation": evaluator.nominal(result.genes, 30.0).row(0)}
+                "validation": evaluator.nominal(result.genes, seconds).row(0)}
 
-    try:
-        archive = [entry(walk, 0), entry(knife, 1)]
+    try:  # the walk's entry validated over a shorter episode, so that the knife edge ranks first
+        archive = [entry(walk, 0, 10.0), entry(knife, 1, 30.0)]
         assert archive[1]["validation"]["fitness"] > archive[0]["validation"]["fitness"]  # the knife ranks first
         assert champion(archive)["generation"] == 1  # unchecked, it would be the champion
         check = checker(evaluator, 21, 30.0, final=False)

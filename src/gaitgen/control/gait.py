@@ -16,12 +16,12 @@ import numpy as np
 from gaitgen.control.feedback import GaitFeedback
 from gaitgen.control.shaping import CommandShaper, scheduled
 from gaitgen.control.timeline import EpisodeConfig
-from gaitgen.cpg.base import Oscillator
+from gaitgen.cpg.base import Oscillator, smoothstep
 from gaitgen.gaits import Gait, Genome
 from gaitgen.robots import RobotModel
 from gaitgen.sensing.keys import fsr_key, inertial_key
 
-STOP_S = 1.0  # a soft stop: the swing fades out along the CPG's own path over about this long
+STOP_S = 2.0  # a soft stop: swing and posture back to the stand pose together, smoothly, over this long
 
 
 class GaitController:
@@ -36,19 +36,22 @@ class GaitController:
         self.rows = cpg.shape[0]
         self.shaper = CommandShaper(robot, joint_ids, self.rows, config.settle_s)
         self._dt = robot.biped.physics.control_period
+        self._stop_tick: int | None = None  # the tick a soft stop began (None: walking)
+        self._tick = 0
 
     def __call__(self, tick: int, readings: np.ndarray | None) -> np.ndarray:
         s, offset = (None, None) if self.reflex is None else self.reflex(readings, self.cpg)
         if tick > 0:
             self.cpg.step(self._dt, s)
-        return self.shaper(tick, self.cpg.targets(), offset)
+        self._tick = tick
+        fade = 1.0 if self._stop_tick is None else 1.0 - smoothstep((tick - self._stop_tick) * self._dt / STOP_S)
+        return self.shaper(tick, self.cpg.targets(), offset, fade)
 
     def stop(self) -> float:
-        """Swings to zero along the CPG's own smooth path (its output does not jump)."""
-        if hasattr(self.cpg, "MIN_ENERGY"):  # the limit cycle: its energy is its swing squared
-            self.cpg.set_params(energy=np.zeros(self.cpg.shape) + self.cpg.MIN_ENERGY)
-        else:
-            self.cpg.set_params(amplitude=0.0)
+        """Begin the soft stop: the command goes back to the stand pose, swing and posture together
+        (a smoothstep over STOP_S: the output does not jump). The same stop as the drive's: the
+        swing faded out in the walking posture, a fast walk falls forward."""
+        self._stop_tick = self._tick + 1
         return STOP_S
 
 

@@ -91,9 +91,11 @@ class CommandShaper:
         self.previous = np.tile(self.stand, (population, 1))
         self._stand_rows = self.previous.copy()  # copied each tick: np.tile costs more than the copy
 
-    def __call__(self, tick: int, cpg: np.ndarray, offset: np.ndarray | None = None) -> np.ndarray:
-        """`offset` (population, nu): reflex corrections, blended in with the CPG."""
-        weight = blend_weight(tick * self.robot.biped.physics.control_period, self.settle_s)
+    def __call__(self, tick: int, cpg: np.ndarray, offset: np.ndarray | None = None,
+                 fade: float = 1.0) -> np.ndarray:
+        """`offset` (population, nu): reflex corrections, blended in with the CPG; `fade` (1 -> 0, a soft
+        stop) takes the whole command, swing and posture, back to the stand pose."""
+        weight = fade * blend_weight(tick * self.robot.biped.physics.control_period, self.settle_s)
         wanted = self._stand_rows.copy()
         stand = self.stand[self.joint_ids]
         wanted[:, self.joint_ids] = stand + weight * (cpg - stand)

@@ -19,8 +19,8 @@
    is counted.
 4. Stops: a fall (torso tilt from AngleX/AngleY past the fall rule's 50 deg) -> rest() at once
    (protective crouch, stiffness off: a fade would keep the legs swinging as it falls), stopped_by
-   "fall", fell true (the CLI exits 1 after the summary); SIGINT/SIGTERM -> the CPG's amplitudes
-   to zero along its smooth parameter path (99 % gone in 0.66 s) over a 1 s fade, then rest(),
+   "fall", fell true (the CLI exits 1 after the summary); SIGINT/SIGTERM -> the controller's soft
+   stop (a gait's: swing and posture back to the stand pose together over 2 s), then rest(),
    stopped_by "signal" (a second signal skips the rest of the fade); the end of --seconds: the
    same fade and rest, stopped_by "time". A hung or lost robot: `RobotLost` (exit 1).
 distance_m is the torso's displacement along the gait's target direction (turned by the robot's
