@@ -156,8 +156,8 @@ def test_a_refused_speed_names_bounds_that_are_themselves_taken(capsys) -> None:
 
 @pytest.mark.parametrize("schedule, needle", [
     ("0:forward 0.2:stop", "forward at 0 s lasts 0.2 s, less than its switch takes (0.5 s"),
-    ("0:forward 5:stop 6:left", "stop at 5 s lasts 1 s, less than its switch takes (2 s"),
-    ("0:forward 5:left 7:stop", "left at 5 s lasts 2 s, less than its switch takes (2.5 s: a change of gait"),
+    ("0:forward 5:stop 5.5:left", "stop at 5 s lasts 0.5 s, less than its switch takes (1 s"),
+    ("0:forward 5:left 6:stop", "left at 5 s lasts 1 s, less than its switch takes (1.5 s: a change of gait"),
     ("0:forward 4:forward@0.3 4.5:stop", "forward@0.3 at 4 s lasts 0.5 s, less than its switch takes (1 s"),
 ])
 def test_a_segment_shorter_than_its_switch_is_refused_naming_it(tmp_path: Path, capsys, schedule, needle) -> None:

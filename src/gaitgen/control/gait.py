@@ -21,7 +21,7 @@ from gaitgen.gaits import Gait, Genome
 from gaitgen.robots import RobotModel
 from gaitgen.sensing.keys import fsr_key, inertial_key
 
-STOP_S = 2.0  # a soft stop: swing and posture back to the stand pose together, smoothly, over this long
+STOP_S = 1.0  # a soft stop: swing and posture back to the stand pose together, smoothly, over this long
 
 
 class GaitController:

@@ -20,10 +20,11 @@ target = stand + g (its CPG - stand), g rising 0 -> 1, the settle blend every re
 A switch morphs every parameter, p(t) = p_from + s(t) (p_to - p_from), s a smoothstep, from the
 values of the tick it comes in (possibly mid-morph): over MORPH_S, or, when gates close, over
 STOP_S: the swing gated out while the posture goes to the stand pose, together. That is `stop`
-(it keeps tau, swings and couplings running hidden). Measured on the shipped walks (forward, left,
-right, the turns at 0.6 rad/s, forward-feedback), each stopped at 4 times: together over 2 s
-none of the 24 stops fell; the posture first (1.5 s, legs stepping) and then the swing out (1 s),
-4 of the forward walk's 4 fell. A change from one gait to another is a stop, then the new gait's
+(it keeps tau, swings and couplings running hidden). Measured on the shipped walks (forward at
+full speed and @0.35, left, right, turn-left@0.6, turn-right@0.5, forward-feedback), each stopped
+at 4 times: together over 1 s, 1 of the 28 stops fell (forward-feedback's); over 2 s, forward@0.35
+fell; the posture first (1.5 s, legs stepping) and then the swing out (1 s), 4 of the full-speed
+forward walk's 4 fell. A change from one gait to another is a stop, then the new gait's
 fade-in (MORPH_S). A speed change within a gait is one MORPH_S morph.
 
 Servo commands go through `CommandShaper` (clip to the joint ranges, slew at max speed per tick,
@@ -47,7 +48,7 @@ from gaitgen.sensing.state import columns
 
 STOP = "stop"
 MORPH_S = 1.0  # s: a switch
-STOP_S = 2.0  # s: a switch that closes gates (a stop): the swing out and the posture to the stand pose
+STOP_S = 1.0  # s: a switch that closes gates (a stop): the swing out and the posture to the stand pose
 FLOOR_AMPLITUDE = 0.02  # rad: the least swing of a scaled gait, enough to keep a phase defined
 KNOBS = ("amplitude", "posture")
 """What a speed's scale k < 1 turns down: the command's swings (amplitudes x k), or its posture (each
