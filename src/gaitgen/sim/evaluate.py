@@ -26,6 +26,8 @@ from gaitgen.sim.trajectories import Trajectories
 from gaitgen.sim.trials import SIGMA_RAD, trial_worlds
 from gaitgen.sim.worlds import Ranges, World, draw, simulate
 
+KEPT = 8  # candidates whose commands an evaluator keeps (a champion's checks reuse them)
+
 
 def world_ranges(gait: Gait, episode_s: float) -> Ranges:
     """The ranges a gait's random worlds are drawn from: its [worlds] table over the defaults,
@@ -57,13 +59,23 @@ class Evaluator:
         self.steps_simulated = 0
         self.worlds: tuple[World, ...] = ()  # set per generation by the run: () is the nominal world alone, from the exact keyframe
         self._last: tuple[np.ndarray, EpisodeConfig, Trajectories] | None = None
+        self._kept: dict = {}  # one candidate's commands by (genes, timeline), the last KEPT
 
     def close(self) -> None:
         self.engine.close()
 
     def commands(self, genes: np.ndarray, config: EpisodeConfig | None = None) -> np.ndarray:
-        """Every tick's servo commands at once (the engine streams them; this is for plots and tests)."""
-        return np.concatenate(list(self._command_chunks(np.atleast_2d(genes), self._config(config))), axis=1)
+        """Every tick's servo commands at once (the engine streams a population's; one candidate's are
+        kept for its next episodes: its validation, trials and nominal run share them, and a CPG in
+        Python costs about 1 s for 30 s of one robot)."""
+        genes, config = np.atleast_2d(genes), self._config(config)
+        key = (genes.tobytes(), config) if genes.shape[0] == 1 else None
+        if key in self._kept:
+            return self._kept[key]
+        commands = np.concatenate(list(self._command_chunks(genes, config)), axis=1)
+        if key is not None:
+            self._kept = {**dict(list(self._kept.items())[-KEPT + 1 :]), key: commands}
+        return commands
 
     def _config(self, config: EpisodeConfig | None) -> EpisodeConfig:
         """The timeline an episode runs on: the evaluator's, or the one given, on the gait's tau schedule."""
@@ -136,8 +148,13 @@ class Evaluator:
 
     def nominal(self, genes: np.ndarray, episode_s: float) -> Metrics:
         """One candidate (genes (n,)) over `episode_s` in the nominal world, from t = 0 (a replay's numbers)."""
-        config = dataclasses.replace(self.config, episode_s=episode_s)
-        return self.score(self.in_each(np.atleast_2d(genes)[:1], (World(),), config))
+        config, genes = dataclasses.replace(self.config, episode_s=episode_s), np.atleast_2d(genes)[:1]
+        if self.gait.closed_loop:
+            traj = closed_loop(self.robot, self.controller(genes, config), config, self.task, self.engine.workers)
+        else:
+            traj = self.engine.simulate(self.commands(genes, config), config, self.task)
+        self.steps_simulated += traj.steps_simulated
+        return self.score(traj)
 
     def validate(self, index: int, episode_s: float) -> Metrics:
         """Candidate `index` of the last call over `episode_s` seconds in the first world of the call
@@ -156,7 +173,7 @@ class Evaluator:
                 return self(genes[index : index + 1], longer)
             return self.score(self.in_each(genes[index : index + 1], (first,), longer))
         start_tick = int(row.chunk_step[0]) // self.robot.control_substeps
-        traj = self.engine.simulate(self._command_chunks(genes[index : index + 1], longer, start_tick), longer, self.task,
-                                    population=1, resume=row)
+        traj = self.engine.simulate(self.commands(genes[index : index + 1], longer)[:, start_tick:], longer, self.task,
+                                    resume=row)
         self.steps_simulated += traj.steps_simulated
         return self.score(traj)
