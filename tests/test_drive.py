@@ -199,3 +199,12 @@ def test_a_closed_loop_result_is_driven_in_a_schedule(capsys) -> None:
     with_reflexes, without = (run_driver(ROBOT, d, plan, 8.0) for d in (heard, deaf))
     assert not deaf.keys and heard.keys
     assert not np.array_equal(np.nan_to_num(with_reflexes.torso), np.nan_to_num(without.torso))
+
+
+def test_a_speed_on_command_is_the_speed_measured(capsys) -> None:
+    """The speed maps are measured on the shipped walks, so a command's @SPEED is what the robot walks:
+    within 5 % for the forward walk, 15 % for the turn (its segment starts from the walk's stop)."""
+    out = _drive(capsys, "0:forward@0.4 8:turn-left@0.8", "--seconds", "16")
+    assert not out["fell"]
+    forward, turn = out["segments"]
+    assert forward["vx"] == pytest.approx(0.4, rel=0.05) and turn["yaw_rate"] == pytest.approx(0.8, rel=0.15)
