@@ -89,6 +89,7 @@ class CommandShaper:
         self.settle_s = settle_s
         self.stand = robot.stand_ctrl
         self.previous = np.tile(self.stand, (population, 1))
+        self.wanted = self.previous.copy()
         self._stand_rows = self.previous.copy()  # copied each tick: np.tile costs more than the copy
 
     def __call__(self, tick: int, cpg: np.ndarray, offset: np.ndarray | None = None,
@@ -101,5 +102,6 @@ class CommandShaper:
         wanted[:, self.joint_ids] = stand + weight * (cpg - stand)
         if offset is not None:
             wanted = wanted + weight * offset
+        self.wanted = wanted  # what was asked for, before the clip and slew (a deploy refuses a clip)
         self.previous = self.robot.limit_targets(wanted, self.previous)
         return self.previous

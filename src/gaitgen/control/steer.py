@@ -87,7 +87,7 @@ class Driver:
         alpha = max(block.alpha for block in self._blocks.values())  # only how fast a state joins its cycle
         self._cpg = LimitCycle([first.tau], self._now.amplitude[None] ** 2, a=first.a[None], b=first.b[None],
                                alpha=alpha, phase=phase[None], param_rate=FOLLOW_RATE)
-        self._shaper = CommandShaper(robot, self.joint_ids, 1, settle_s=0.0)  # it starts at the stand pose
+        self.shaper = CommandShaper(robot, self.joint_ids, 1, settle_s=0.0)  # it starts at the stand pose
         self.tick = 0
         self._switch = 0
         self._morph_s = MORPH_S
@@ -214,7 +214,7 @@ class Driver:
             self._now = self._morphed((self.tick - self._switch) * self.dt)
             now = self._now
             self._cpg.set_params(tau=[now.tau], energy=now.amplitude[None] ** 2, a=now.a[None], b=now.b[None])
-        command = self._shaper(self.tick, self.targets()[None], offset)[0]
+        command = self.shaper(self.tick, self.targets()[None], offset)[0]
         self._cpg.step(self.dt, pull)
         self.tick += 1
         return command

@@ -1,7 +1,8 @@
 """`gaitgen deploy --schedule`: a drive schedule's whole command stream, checked as a result's is.
 
-The Driver reads no sensor, so the stream a deploy will send is known up front: the schedule's
-ticks, then the soft stop at its end (`ScheduleController.stop`). A probe controller runs it all and
+Without readings the Driver's stream is known up front (a closed-loop command's reflexes add to it
+live, as a closed-loop result's do to its plan): the schedule's ticks, then the soft stop at its
+end (`ScheduleController.stop`). A probe controller runs it all and
 `plan.check_stream` (the same refusal as `deploy RESULT`) sees what the CPG asked for before the
 shaper's clip and what would be sent; the deploy then gets a fresh source, which, deterministic,
 sends exactly the stream that was checked.
@@ -10,7 +11,6 @@ sends exactly the stream that was checked.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any
 
 import numpy as np
 
@@ -23,30 +23,21 @@ from gaitgen.results import Result
 from gaitgen.robots import RobotModel
 
 
-class _Asked:
-    """The robot model a CommandShaper clips with, keeping what it was asked for (the clip's input)."""
-
-    def __init__(self, robot: RobotModel) -> None:
-        self._robot, self.rows = robot, []
-
-    def __getattr__(self, name: str) -> Any:
-        return getattr(self._robot, name)
-
-    def limit_targets(self, targets: np.ndarray, previous: np.ndarray) -> np.ndarray:
-        self.rows.append(np.array(targets[0]))
-        return self._robot.limit_targets(targets, previous)
-
-
 def stream(source: ScheduleController) -> tuple[np.ndarray, np.ndarray]:
-    """What `source` would send a robot to the end of its soft stop: (wanted, commands), (ticks, nu) each.
+    """What `source` would send a robot to the end of its soft stop: (wanted, commands), (ticks, nu)
+    each; wanted is what the Driver's shaper was asked for before its clip."""
+    wanted, commands = [], []
 
-    Reaches into the Driver's CommandShaper (`_shaper`): it has no public hook for its unclipped input."""
-    asked = _Asked(source.robot)
-    source.driver._shaper.robot = asked
-    commands = [source(k, None)[0] for k in range(source.ticks)]
+    def tick(k: int) -> None:
+        commands.append(source(k, None)[0])
+        wanted.append(source.driver.shaper.wanted[0].copy())
+
+    for k in range(source.ticks):
+        tick(k)
     stop_ticks = int(round(source.stop() / source.dt))  # as deploy's loop: stop at the last tick, then its length
-    commands += [source(k, None)[0] for k in range(source.ticks, source.ticks + stop_ticks)]
-    return np.array(asked.rows), np.array(commands)
+    for k in range(source.ticks, source.ticks + stop_ticks):
+        tick(k)
+    return np.array(wanted), np.array(commands)
 
 
 def spans(segments: tuple[Segment, ...], dt: float, commands: Mapping[str, Result], ticks: int) -> list[tuple[int, str]]:
