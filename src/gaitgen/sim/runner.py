@@ -150,11 +150,7 @@ class RolloutPhysics:
             row_model = model[k] if isinstance(model, list) else model
             data = self._kept.setdefault(int(row), mujoco.MjData(row_model))
             mujoco.mj_setState(row_model, data, state[k], FULL)
-            for s in range(control.shape[1]):
-                data.ctrl[:] = control[k, s]
-                mujoco.mj_step(row_model, data)
-                mujoco.mj_getState(row_model, data, states[k, s], FULL)
-                sensordata[k, s] = data.sensordata
+            step_row(row_model, data, control[k], states[k], sensordata[k])
 
     def touch(self, rows: np.ndarray) -> np.ndarray:
         """The readings of these rows after their last chunk (rows: a sorted subset of the last chunk's)."""
@@ -182,13 +178,7 @@ class StepPhysics:
     def start(self, rows: np.ndarray, c0: int, state: np.ndarray, control: np.ndarray) -> Future:
         states = np.zeros((rows.size, control.shape[1], self._nstate))
         for k, row in enumerate(rows):
-            data = self.datas[row]
-            for s in range(control.shape[1]):
-                if (c0 + s) % self.chunk_steps == 0:
-                    data.qacc_warmstart[:] = 0.0
-                data.ctrl[:] = control[k, s]
-                mujoco.mj_step(self.model, data)
-                mujoco.mj_getState(self.model, data, states[k, s], FULL)
+            step_row(self.model, self.datas[row], control[k], states[k], cold_every=self.chunk_steps, c0=c0)
         done: Future = Future()
         done.set_result(states)
         return done
@@ -196,3 +186,19 @@ class StepPhysics:
     def touch(self, rows: np.ndarray) -> np.ndarray:
         """Each row's sensor readings after its last step (all of the model's sensors)."""
         return np.stack([self.datas[row].sensordata for row in rows])
+
+
+def step_row(model: mujoco.MjModel, data: mujoco.MjData, control: np.ndarray, states: np.ndarray,
+             sensordata: np.ndarray | None = None, cold_every: int | None = None, c0: int = 0) -> None:
+    """One row's chunk stepped in Python: control (steps, nu) in, each step's full state into
+    `states` (steps, nstate) and, if given, its sensor readings into `sensordata`. `cold_every`:
+    the solver's warm start cleared at every step c0 + s that is a multiple of it, as each rollout
+    call starts cold (None: kept throughout, as a plain MuJoCo loop)."""
+    for s in range(control.shape[0]):
+        if cold_every is not None and (c0 + s) % cold_every == 0:
+            data.qacc_warmstart[:] = 0.0
+        data.ctrl[:] = control[s]
+        mujoco.mj_step(model, data)
+        mujoco.mj_getState(model, data, states[s], FULL)
+        if sensordata is not None:
+            sensordata[s] = data.sensordata
