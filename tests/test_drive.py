@@ -15,7 +15,7 @@ import pytest
 from gaitgen.cli import main
 from gaitgen.control import steer
 from gaitgen.cpg import amplitude, mean_period, trajectory
-from gaitgen.drive.run import blocks
+from gaitgen.drive.run import blocks, union
 from gaitgen.drive.schedule import Segment, drive_commands, read_schedule
 from gaitgen.robots import DEFAULT_ROBOT, load
 
@@ -23,13 +23,8 @@ ROBOT = load(DEFAULT_ROBOT)
 DT = ROBOT.biped.physics.control_period
 
 
-def open_loop(commands: dict) -> dict:
-    """The commands a schedule's union holds when it names no closed-loop one."""
-    return {name: result for name, result in commands.items() if not result.gait.closed_loop}
-
-
 def _raw_targets(plan: dict[int, str], ticks: int) -> tuple[steer.Driver, np.ndarray]:
-    driver = steer.Driver(ROBOT, blocks(open_loop(drive_commands())))
+    driver = steer.Driver(ROBOT, blocks(union(drive_commands(), set())))
     raw = []
     for tick in range(ticks):
         if tick in plan:
@@ -72,7 +67,7 @@ def test_a_switch_keeps_every_raw_cpg_target_continuous(monkeypatch) -> None:
 def test_a_gait_runs_on_its_own_limit_cycle_and_the_driver_sends_what_the_robot_takes() -> None:
     """After the fade-in the union's oscillators of a command swing as its result's own CPG does;
     every servo command vector is in range and within a tick's max-speed step of the last."""
-    driver = steer.Driver(ROBOT, blocks(open_loop(drive_commands())))
+    driver = steer.Driver(ROBOT, blocks(union(drive_commands(), set())))
     assert np.array_equal(driver.step(), ROBOT.stand_ctrl)  # stopped at the start: the stand pose
     driver.command("left")
     raw, sent = [], []

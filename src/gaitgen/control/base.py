@@ -36,10 +36,6 @@ class Controller(Protocol):
         ...
 
 
-def open_loop(controller: Controller) -> bool:
-    return not controller.keys
-
-
 class CommandTable:
     """Servo commands fixed ahead, (ticks, nu), as a one-row open-loop `Controller` (a keyframe
     motion, a recorded run): tick k sends row k, the last row after the end."""

@@ -93,18 +93,21 @@ class ScheduleController:
 def schedule_source(robot: RobotModel, segments: tuple[Segment, ...], seconds: float, speeds: dict[str, SpeedMap],
                     commands: Mapping[str, Result] | None = None) -> ScheduleController:
     """The schedule's source (of the shipped `commands` unless given); every speed is checked
-    against its map before anything runs. The driver's union holds every open-loop command and the
-    closed-loop ones the schedule names (each gait in the union shapes the hidden oscillators the
-    others run on, so an unused closed-loop command is left out rather than changing them)."""
+    against its map before anything runs; the driver holds the schedule's `union`."""
     for segment in segments:
         if segment.speed is not None:
             speeds[segment.command].scale(segment.speed)  # refuses a speed outside the shipped range
     dt = robot.biped.physics.control_period
     plan = {int(round(s.at / dt)): (s.command, s.speed) for s in segments}
-    named = {s.command for s in segments}
-    union = {name: result for name, result in (commands or drive_commands()).items()
-             if not result.gait.closed_loop or name in named}
-    return ScheduleController(robot, Driver(robot, blocks(union), speeds), plan, seconds)
+    named = union(commands or drive_commands(), {s.command for s in segments})
+    return ScheduleController(robot, Driver(robot, blocks(named), speeds), plan, seconds)
+
+
+def union(commands: Mapping[str, Result], named: set[str]) -> dict[str, Result]:
+    """The commands a schedule's driver holds: every open-loop one and the closed-loop ones it names
+    (each gait in the union shapes the hidden oscillators the others run on, so an unused
+    closed-loop command is left out rather than changing them)."""
+    return {name: result for name, result in commands.items() if not result.gait.closed_loop or name in named}
 
 
 def blocks(commands: Mapping[str, Result]) -> dict[str, Block]:

@@ -46,30 +46,25 @@ def ranked(archive: list[Entry]) -> list[Entry]:
 
 
 def checker(evaluator, seed: int, validate_s: float, final: bool) -> Callable[[Entry], bool]:
-    """The check of an entry (run and stored in it once): validation standing, trials survived and,
-    when `final`, the long episode walked."""
+    """The check of an entry (each part run once and stored in it): validation standing, trials
+    survived, the exact keyframe's 30 s standing and, when `final`, more trials and the long episode."""
+    def trials(entry: Entry, name: str, count: int, key: list[int]) -> dict[str, Any]:
+        if name not in entry:
+            entry[name] = summary(evaluator.trials(np.asarray(entry["genes"]), validate_s, count,
+                                                   [seed, entry["generation"], TRIAL_KEY, *key]))
+        return entry[name]
+
     def check(entry: Entry) -> bool:
-        if entry["validation"]["fell"]:
-            return False
-        if "trials" not in entry:
-            metrics = evaluator.trials(np.asarray(entry["genes"]), validate_s, TRIALS,
-                                       [seed, entry["generation"], TRIAL_KEY])
-            entry["trials"] = summary(metrics)
-        if not passed(entry["trials"]):
+        if entry["validation"]["fell"] or not passed(trials(entry, "trials", TRIALS, [])):
             return False
         if nominal(evaluator, entry, validate_s)["fell"]:
             return False
         if not final:
             return True
-        if "final_trials" not in entry:
-            metrics = evaluator.trials(np.asarray(entry["genes"]), validate_s, FINAL_TRIALS,
-                                       [seed, entry["generation"], TRIAL_KEY, FINAL_KEY])
-            entry["final_trials"] = summary(metrics)
-        if not passed(entry["final_trials"]):
+        if not passed(trials(entry, "final_trials", FINAL_TRIALS, [FINAL_KEY])):
             return False
         if "long" not in entry:
-            entry["long"] = evaluator.nominal(np.asarray(entry["genes"]), LONG_S).row(0)
-            entry["long"]["episode_s"] = LONG_S
+            entry["long"] = {**evaluator.nominal(np.asarray(entry["genes"]), LONG_S).row(0), "episode_s": LONG_S}
         return not entry["long"]["fell"]
 
     return check
@@ -81,6 +76,11 @@ def nominal(evaluator, entry: Entry, validate_s: float) -> dict[str, Any]:
     if "nominal" not in entry:
         entry["nominal"] = evaluator.nominal(np.asarray(entry["genes"]), validate_s).row(0)
     return entry["nominal"]
+
+
+def reported_trials(entry: Entry) -> dict[str, Any] | None:
+    """The trials a result reports: the final 20 where the entry had them, else the run's 4."""
+    return entry.get("final_trials", entry.get("trials"))
 
 
 def champion(archive: list[Entry], check: Callable[[Entry], bool] | None = None) -> Entry:

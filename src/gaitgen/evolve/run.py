@@ -30,7 +30,7 @@ from gaitgen import __version__
 from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.errors import UsageError
 from gaitgen.evolve.champion import champion as pick_champion
-from gaitgen.evolve.champion import checker, nominal
+from gaitgen.evolve.champion import checker, nominal, reported_trials
 from gaitgen.evolve.config import RunConfig, differing_setting, resolved, resume_view
 from gaitgen.evolve.files import fitness_figure, read_checkpoint, run_lock, write_checkpoint, write_csv, write_toml
 from gaitgen.evolve.holdout import HOLDOUT_WORLDS, holdout_worlds, score_holdout
@@ -171,7 +171,7 @@ def _generations(config: RunConfig, gait: Gait, genome: Genome, episode: Episode
         "validation_fell": validation["fell"],
         "validation_fall_time_s": validation["fall_time_s"],
         "champion_generation": champion["generation"],
-        "trials": champion.get("final_trials", champion.get("trials")),
+        "trials": reported_trials(champion),
         "long_episode": champion.get("long"),
         "holdout_fitness": champion.get("holdout"),
         "generations": config.generations,
@@ -208,7 +208,8 @@ def _write_best(config: RunConfig, gait: Gait, genome: Genome, episode: EpisodeC
     write_result(out / "best.json", result_data(robot=load(config.robot),
         gait=gait, genome=genome, genes=np.asarray(champion["genes"]), run=run, generation=champion["generation"],
         metrics=champion["metrics"], validation=validation, episode=episode,
-        validation_s=config.validate_s, holdout=holdout, trials=champion.get("final_trials", champion.get("trials")), long=champion.get("long")))
+        validation_s=config.validate_s, holdout=holdout, trials=reported_trials(champion),
+        long=champion.get("long")))
     return champion
 
 
