@@ -8,8 +8,8 @@ sensors under ALMemory's names), and both runs are scored by the same `Task`.
 from __future__ import annotations
 
 from gaitgen.engines.pybullet.run import run
+from gaitgen.playback.replay import replay
 from gaitgen.results import Result
-from gaitgen.sim.evaluate import Evaluator
 from gaitgen.sim.task import Metrics
 from gaitgen.sim.trajectories import Trajectories
 
@@ -26,15 +26,6 @@ def run_pybullet(result: Result, seconds: float) -> tuple[Metrics, Trajectories]
     return task.score(traj), traj
 
 
-def run_mujoco(result: Result, seconds: float) -> Metrics:
-    """The result's replay in MuJoCo (the evaluation engine on its one candidate)."""
-    evaluator = Evaluator(result.robot, result.gait, result.oscillator, result.episode(seconds), workers=1)
-    try:
-        return evaluator.score(evaluator.trajectories(result.genes[None]))
-    finally:
-        evaluator.close()
-
-
 def engine_row(metrics: Metrics) -> dict:
     """One engine's figures, JSON-ready."""
     row = metrics.row(0)
@@ -43,7 +34,7 @@ def engine_row(metrics: Metrics) -> dict:
 
 def transfer(result: Result, seconds: float) -> dict:
     """MuJoCo's replay and PyBullet's run of the same result, side by side."""
-    mujoco_metrics = run_mujoco(result, seconds)
+    mujoco_metrics, _ = replay(result, seconds)
     pybullet_metrics, _ = run_pybullet(result, seconds)
     mj, bullet = engine_row(mujoco_metrics), engine_row(pybullet_metrics)
     figure = "yaw_rate_rps" if result.gait.turn else "speed_mps"  # what the gait is scored on
