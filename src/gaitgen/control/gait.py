@@ -21,7 +21,11 @@ from gaitgen.gaits import Gait, Genome
 from gaitgen.robots import RobotModel
 from gaitgen.sensing.keys import fsr_key, inertial_key
 
-STOP_S = 1.0  # a soft stop: swing and posture back to the stand pose together, smoothly, over this long
+# A soft stop: swing and posture back to the stand pose together, smoothly, over this long. The
+# drive's Driver stops in 1 s (`control.steer.STOP_S`), but a deploy rests (crouches limp) right
+# after: the test walk deployed to naoqi-sim then toppled in 3 of 4 runs after a 1 s stop, 0 of 5
+# after a 2 s one (its momentum had not died out).
+STOP_S = 2.0
 
 
 class GaitController:
@@ -49,7 +53,7 @@ class GaitController:
 
     def stop(self) -> float:
         """Begin the soft stop: the command goes back to the stand pose, swing and posture together
-        (a smoothstep over STOP_S: the output does not jump). The same stop as the drive's: the
+        (a smoothstep over STOP_S: the output does not jump), as the drive's stop does: with the
         swing faded out in the walking posture, a fast walk falls forward."""
         self._stop_tick = self._tick + 1
         return STOP_S
