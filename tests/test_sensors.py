@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from gaitgen.sensing.keys import fsr_key, inertial_key, joint_key
+from gaitgen.sensing.keys import ODOMETRY_KEYS, fsr_key, inertial_key, joint_key
 from gaitgen.sensing.posture import tilt
 from gaitgen.sensing.sensors import Sensors
 from gaitgen.sensing.stream import SensorNoise, SensorStream
@@ -41,7 +41,9 @@ def test_standing_the_feet_carry_the_weight_and_the_torso_is_still(robot, sensor
     accel = np.array([read(inertial_key(f"Accelerometer{a}")) for a in "XYZ"])
     assert np.linalg.norm(accel) == pytest.approx(9.81, rel=0.01)
     assert read(joint_key("LKneePitch")) == pytest.approx(data.qpos[robot.model.joint("LKneePitch").qposadr[0]])
-    assert len(sensors.keys) == 22 + 10 + 9
+    assert len(sensors.keys) == 22 + 10 + 9 + 3  # joints, FSR, inertial, the pose on the floor
+    pose = [read(key) for key in ODOMETRY_KEYS]
+    assert pose[:2] == pytest.approx(data.qpos[0:2]) and abs(pose[2]) < 1e-3
 
 
 def test_a_rolled_torso_in_the_air_reads_its_roll_and_nothing_on_the_feet(robot, sensors):

@@ -16,6 +16,7 @@ import numpy as np
 from gaitgen.control.feedback import GaitFeedback
 from gaitgen.control.shaping import CommandShaper, scheduled
 from gaitgen.control.timeline import EpisodeConfig
+from gaitgen.control.walk import WalkEngine
 from gaitgen.cpg.base import Oscillator, smoothstep
 from gaitgen.gaits import Gait, Genome
 from gaitgen.robots import RobotModel
@@ -68,11 +69,15 @@ def reading_keys(gait: Gait) -> tuple[str, ...]:
 
 
 def gait_controller(robot: RobotModel, gait: Gait, genome: Genome, genes: np.ndarray,
-                    config: EpisodeConfig) -> GaitController:
+                    config: EpisodeConfig) -> GaitController | WalkEngine:
     """The controller of unit genes (rows, n) of `gait`: each row's CPG and, for a gait with
-    `[feedback]`, its reflexes built from the same genes."""
+    `[feedback]`, its reflexes built from the same genes; a gait with a [command] box is a walk engine."""
     params = genome.decode(np.atleast_2d(genes))
     joint_ids = robot.joint_ids(gait.joints)
+    if gait.command is not None:
+        keys = reading_keys(gait)
+        reflex = GaitFeedback(gait, params, robot, keys) if keys else None
+        return WalkEngine(robot, joint_ids, genome.build(params), gait.command, config, reflex, keys)
     if not gait.closed_loop:
         return GaitController(robot, joint_ids, genome.build(params), config)
     keys = reading_keys(gait)

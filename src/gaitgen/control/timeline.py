@@ -12,6 +12,9 @@ from gaitgen.cpg.base import smoothstep
 from gaitgen.robots import RobotModel
 
 
+VALIDATION_S = 600.0  # a command gait's validation schedule covers this long (a longer episode holds its last command)
+
+
 @dataclass(frozen=True)
 class EpisodeConfig:
     """Settle, then the scored episode, the physics run in chunks of `chunk_s`.
@@ -23,12 +26,16 @@ class EpisodeConfig:
     equal segments of the episode after the settle (the settle runs at the first factor); ()
     keeps tau constant. It is the one schedule every path applies (`control.shaping.scheduled`):
     evaluation, validation, replay, a deploy's plan and the sprint experiment.
+
+    `commands`: a walk engine's command schedule (`gaits.command`), segments from t = 0 (the
+    settle included); a gait with a [command] box runs its validation schedule unless given one.
     """
 
     episode_s: float = 10.0
     settle_s: float = 0.5
     chunk_s: float = 1.0
     tau_factors: tuple[float, ...] = ()
+    commands: tuple[tuple[float, float, float, float], ...] = ()  # a walk engine's (start_s, vx, vy, yaw) segments
 
     def __post_init__(self) -> None:
         if not self.episode_s > 0:
@@ -39,10 +46,15 @@ class EpisodeConfig:
             raise ValueError(f"tau factors must be > 0, got {self.tau_factors}")
 
     def for_gait(self, gait) -> EpisodeConfig:
-        """This timeline for a gait: its [sprint] schedule, unless this one already has its own."""
-        if self.tau_factors or not gait.sprint:
-            return self
-        return dataclasses.replace(self, tau_factors=tuple(gait.sprint))
+        """This timeline for a gait: its [sprint] schedule and a command gait's validation schedule,
+        unless this one already has its own."""
+        config = self
+        if gait.sprint and not config.tau_factors:
+            config = dataclasses.replace(config, tau_factors=tuple(gait.sprint))
+        if gait.command is not None and not config.commands:
+            seconds = max(config.settle_s + config.episode_s, VALIDATION_S)  # one prefix for any episode length
+            config = dataclasses.replace(config, commands=gait.command.validation(seconds))
+        return config
 
     def segment_ticks(self, robot: RobotModel) -> np.ndarray:
         """The segment of each control tick (0 during the settle), (ticks,)."""

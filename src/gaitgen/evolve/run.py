@@ -47,6 +47,7 @@ from gaitgen.storage import atomic_write
 
 GAIT_FILE = "gait.toml"  # the run's own copy of its gait file: a resume reads it, not the path given
 TRAIN_KEY = 2**32 - 3  # the training starts' stream beside a run's seed and generation
+COMMAND_KEY = 2**32 - 5  # the training commands' stream
 PLOT_EVERY_S = 10.0  # a plot costs about 0.15 s: redrawn every generation it would cost a tenth of a run
 
 
@@ -116,6 +117,7 @@ def _generations(config: RunConfig, gait: Gait, genome: Genome, episode: Episode
         started = time.perf_counter()
         genes = optimizer.ask()
         evaluator.worlds = generation_worlds(config, gait, generation)
+        evaluator.schedule = generation_commands(config, gait, generation)
         metrics = evaluator(genes)
         optimizer.tell(metrics.fitness)
         best = int(np.argmax(metrics.fitness))
@@ -180,6 +182,15 @@ def _generations(config: RunConfig, gait: Gait, genome: Genome, episode: Episode
         "out": str(out),
         "best": str(out / "best.json"),
     }
+
+
+def generation_commands(config: RunConfig, gait: Gait, generation: int) -> tuple:
+    """A walk engine's command schedule for a generation, drawn from (seed, generation) like its worlds:
+    every candidate follows the same commands; () for a gait without a [command] box."""
+    if gait.command is None:
+        return ()
+    rng = np.random.default_rng([config.seed, generation, COMMAND_KEY])
+    return gait.command.schedule(config.settle_s + config.episode_s, rng)
 
 
 def generation_worlds(config: RunConfig, gait: Gait, generation: int) -> tuple:

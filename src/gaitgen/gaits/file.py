@@ -18,6 +18,7 @@ import numpy as np
 
 from gaitgen.cpg import Connection, NetworkSpec
 from gaitgen.errors import UsageError
+from gaitgen.gaits.command import CommandBox, parse_command
 from gaitgen.gaits.schema import check
 from gaitgen.gaits.sprint import sprint_factors
 
@@ -72,6 +73,7 @@ class Gait:
     drift_weight: float = 0.0  # [fitness] drift_weight: a turning gait's penalty, rad per m travelled
     mirror_phase_range: tuple[float, float] | None = None  # [genes] mirror_phase: the mirror's lead is a gene
     sprint: tuple[float, ...] = ()  # [sprint]: the CPG tau's factor in each equal segment of an episode
+    command: CommandBox | None = None  # [command]: a walk engine's velocity box and command genes
 
     @property
     def closed_loop(self) -> bool:
@@ -233,6 +235,7 @@ def _parse(data: dict[str, Any], source: str, where: str) -> Gait:
                             (float(value[0]), float(value[1])))
                            for key, value in worlds.items() if key not in ("count", "worst")),
         contact=_contact(data.get("feedback", {}).get("contact"), where),
+        command=parse_command(data.get("command"), side, where),
         reflexes=tuple(_reflex(rule, f"{where}feedback.reflex[{k}]")
                        for k, rule in enumerate(data.get("feedback", {}).get("reflex", ()))),
     )

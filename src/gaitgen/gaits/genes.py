@@ -18,6 +18,7 @@ from gaitgen.cpg import Fourier, JointParams, LimitCycle, Sine, mirror, mirror_n
 from gaitgen.cpg.base import Oscillator
 from gaitgen.cpg.network import mirror_sign
 from gaitgen.errors import UsageError
+from gaitgen.gaits.command_genes import command_cpg, command_gene_names
 from gaitgen.gaits.file import Gait
 
 OSCILLATORS = ("limit-cycle", "sine", "fourier")
@@ -94,7 +95,9 @@ def _codec(gait: Gait, kind: str) -> Codec:
             genes += [Gene(f"{joint}.amplitude{k}", 0.0, high * share) for k in range(1, FOURIER_HARMONICS + 1)]
         else:
             genes.append(Gene(f"{joint}.amplitude", low, high))
-    if kind == "limit-cycle":
+    if gait.command is not None:  # a command gait: its clock has no coupling genes, its terms do the rest
+        genes += [Gene(name, *span) for name, span in command_gene_names(gait)]
+    elif kind == "limit-cycle":
         for i, j in gait.connections:
             genes += [Gene(f"{i}-{j}.a", *gait.coupling_range), Gene(f"{i}-{j}.b", *gait.coupling_range)]
     else:  # open-loop phases; the first joint's (first harmonic) phase is the reference, 0
@@ -164,8 +167,11 @@ class Genome:
         """The genome, after building one CPG from mid-range genes: a gait that parses but cannot
         build is refused here, before a run writes anything."""
         check_kind(kind)
+        if gait.command is not None and kind != "limit-cycle":
+            raise UsageError(f"gait {gait.name}: a [command] gait runs on the limit-cycle clock, not the {kind} oscillator")
         if kind == "limit-cycle":
-            _check_connected(gait)
+            if gait.command is None:
+                _check_connected(gait)
         elif gait.contact is not None:
             raise UsageError(f"gait {gait.name}: [feedback.contact] needs the limit-cycle oscillator (the {kind} "
                              "oscillator has no input to pull its phase)")
@@ -190,6 +196,8 @@ class Genome:
     def build(self, params: dict[str, np.ndarray]) -> Oscillator:
         """The population's CPG for decoded parameters (columns of shape (population,))."""
         gait, kind = self.gait, self.kind
+        if gait.command is not None:
+            return command_cpg(gait, params, offset_gene)
         tau = np.asarray(params["tau"], dtype=float)
         population = tau.shape[0]
         column = lambda name: np.asarray(params.get(name, np.zeros(population)), dtype=float)  # noqa: E731

@@ -71,6 +71,15 @@ SCHEMA = _table(
         }, ("count",)),
         "sprint": _table({"tau_factors": {**_PAIR, "items": {"type": "number", "exclusiveMinimum": 0}},
                           "segments": {"type": "integer", "minimum": 2}}, ("tau_factors", "segments")),
+        "command": _table({
+            "vx": _PAIR, "vy": _PAIR, "yaw": _PAIR,
+            "default": {"type": "array", "items": _NUMBER, "minItems": 3, "maxItems": 3},
+            "sigma": {"type": "array", "items": {"type": "number", "exclusiveMinimum": 0}, "minItems": 3, "maxItems": 3},
+            "accel": {"type": "array", "items": {"type": "number", "exclusiveMinimum": 0}, "minItems": 3, "maxItems": 3},
+            "segment_s": {**_PAIR, "items": {"type": "number", "exclusiveMinimum": 0}},
+            "idle": {"type": "number", "minimum": 0, "maximum": 1},
+            "genes": {"type": "object", "additionalProperties": {"type": "object"}},
+        }, ("vx", "vy", "yaw")),
         "feedback": _table({
             "contact": _table({"gain": {**_PAIR, "items": {"type": "number", "minimum": 0}}, "phase": _PAIR},
                               ("gain", "phase")),

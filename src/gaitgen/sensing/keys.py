@@ -32,6 +32,9 @@ def fsr_key(foot: str, cell: str) -> str:
 
 
 FALL_KEY = "gaitgen/Fallen"  # not a NAOqi key: naoqi-sim's fall flag (the robot's own is ALMotion's robotIsFallen)
+# not ALMemory keys: the robot's pose on the floor (m, m, rad), what ALMotion.getRobotPosition(True) gives on the
+# robot; a walk engine's goal planner (moveTo, drive --goto) steers by it
+ODOMETRY_KEYS = ("gaitgen/RobotPosition/X", "gaitgen/RobotPosition/Y", "gaitgen/RobotPosition/Theta")
 
 
 def sensor_keys(robot: RobotModel, accelerometer: bool = True) -> tuple[str, ...]:

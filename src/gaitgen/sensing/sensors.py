@@ -13,7 +13,7 @@ import mujoco
 import numpy as np
 
 from gaitgen.robots import RobotModel
-from gaitgen.sensing.keys import sensor_keys
+from gaitgen.sensing.keys import ODOMETRY_KEYS, sensor_keys
 
 
 class Sensors:
@@ -32,7 +32,7 @@ class Sensors:
         self._gyro = adr("gyro") + np.arange(3)
         self._accel = adr("accelerometer") + np.arange(3)
         self._quat = adr("orientation") + np.arange(4)
-        self.keys = sensor_keys(robot)
+        self.keys = sensor_keys(robot) + ODOMETRY_KEYS
         self.index = {key: k for k, key in enumerate(self.keys)}
 
     def read(self, data: mujoco.MjData) -> np.ndarray:
@@ -42,7 +42,8 @@ class Sensors:
         for cells in self._fsr:
             kg = np.maximum(values[cells], 0.0) / self.gravity
             parts += [kg, [kg.sum()]]
-        parts += [torso_angles(values[self._quat]), values[self._gyro], values[self._accel]]
+        angles = torso_angles(values[self._quat])
+        parts += [angles, values[self._gyro], values[self._accel], data.qpos[0:2], angles[2:]]
         return np.concatenate(parts)
 
     def select(self, values: np.ndarray, keys: list[str] | tuple[str, ...]) -> np.ndarray:

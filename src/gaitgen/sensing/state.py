@@ -13,7 +13,8 @@ import mujoco
 import numpy as np
 
 from gaitgen.robots import RobotModel
-from gaitgen.sensing.keys import sensor_keys
+from gaitgen.sensing.keys import ODOMETRY_KEYS, sensor_keys
+from gaitgen.sensing.posture import heading
 from gaitgen.sensing.sensors import torso_angles
 
 FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS
@@ -48,8 +49,8 @@ def state_of(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
 
 def state_keys(robot: RobotModel) -> tuple[str, ...]:
     """The ALMemory keys a closed loop reads, in the order of `StateSensors.read`: `sensor_keys`
-    but the accelerometer (it needs another dynamics pass)."""
-    return sensor_keys(robot, accelerometer=False)
+    but the accelerometer (it needs another dynamics pass), then the robot's pose on the floor."""
+    return sensor_keys(robot, accelerometer=False) + ODOMETRY_KEYS
 
 
 def touch_model(robot: RobotModel) -> mujoco.MjModel:
@@ -85,7 +86,9 @@ class StateSensors:
             out[:, col + cells.size] = kg.sum(axis=1)
             col += cells.size + 1
         out[:, col : col + 3] = torso_angles(qpos[:, 3:7].T).T
-        out[:, col + 3 :] = qvel[:, 3:6]  # a free joint's angular velocity is in the body frame
+        out[:, col + 3 : col + 6] = qvel[:, 3:6]  # a free joint's angular velocity is in the body frame
+        out[:, col + 6 : col + 8] = qpos[:, 0:2]
+        out[:, col + 8] = heading(qpos[:, 3:7])
         return out
 
     def at_rest(self, models: list[mujoco.MjModel], state: np.ndarray) -> np.ndarray:

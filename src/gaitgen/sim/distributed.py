@@ -103,6 +103,8 @@ class RayEvaluator:
         self.steps_simulated = 0
         self._last: tuple[np.ndarray, EpisodeConfig] | None = None
         self.worlds: tuple = ()  # set per generation by the run, sent with every task
+        self.schedule: tuple = ()  # a walk engine's training commands, set per generation (as `Evaluator.schedule`)
+        self._command_gait = gait.command is not None
         self._task = self._ray.remote(num_cpus=1, max_retries=max_retries)(evaluate_chunk)
         self._local: Evaluator | None = None  # for the champion's checks (`trials`, `nominal`)
 
@@ -120,7 +122,8 @@ class RayEvaluator:
         return self.chunk_size or max(1, math.ceil(population / (CHUNKS_PER_CPU * self.cluster_cpus())))
 
     def __call__(self, genes: np.ndarray, config: EpisodeConfig | None = None) -> Metrics:
-        config = config or self.config
+        if config is None:
+            config = dataclasses.replace(self.config, commands=self.schedule) if self.schedule else self.config
         genes = np.atleast_2d(genes)
         parts = chunks(len(genes), self.size_of_chunks(len(genes)))
         refs = [self._task.remote(self.spec, genes[part], config, self.worlds) for part in parts]
@@ -138,7 +141,8 @@ class RayEvaluator:
         genes, config = self._last
         worlds, self.worlds = self.worlds, self.worlds[:1]
         try:
-            return self(genes[index : index + 1], dataclasses.replace(config, episode_s=episode_s))
+            base = self.config if self._command_gait else config  # a walk engine validates on the validation schedule
+            return self(genes[index : index + 1], dataclasses.replace(base, episode_s=episode_s))
         finally:
             self.worlds = worlds
 

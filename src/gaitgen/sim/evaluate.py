@@ -57,6 +57,7 @@ class Evaluator:
         self.joint_ids = robot.joint_ids(gait.joints)
         self.engine = Engine(robot, workers)
         self.steps_simulated = 0
+        self.schedule: tuple = ()  # a walk engine's training commands, set per generation by the run (() the validation's)
         self.worlds: tuple[World, ...] = ()  # set per generation by the run: () is the nominal world alone, from the exact keyframe
         self._last: tuple[np.ndarray, EpisodeConfig, Trajectories] | None = None
         self._kept: dict = {}  # one candidate's commands by (genes, timeline), the last KEPT
@@ -78,8 +79,11 @@ class Evaluator:
         return commands
 
     def _config(self, config: EpisodeConfig | None) -> EpisodeConfig:
-        """The timeline an episode runs on: the evaluator's, or the one given, on the gait's tau schedule."""
-        return self.config if config is None else config.for_gait(self.gait)
+        """The timeline an episode runs on: the evaluator's (with the generation's command schedule), or
+        the one given, on the gait's tau schedule."""
+        if config is None:
+            return dataclasses.replace(self.config, commands=self.schedule) if self.schedule else self.config
+        return config.for_gait(self.gait)
 
     def controller(self, genes: np.ndarray, config: EpisodeConfig) -> GaitController:
         """The controller of candidates (rows, n) on `config`: the one place genes become CPGs and reflexes."""
@@ -103,13 +107,16 @@ class Evaluator:
         self._last = (genes, config, traj)
         return traj
 
-    def score(self, traj: Trajectories) -> Metrics:
-        return self.task.score(traj)
+    def score(self, traj: Trajectories, config: EpisodeConfig | None = None) -> Metrics:
+        """The task's metrics of an episode run on `config` (default: the evaluator's timeline), whose
+        command schedule a walk engine is scored on."""
+        return self.task.score(traj, (config or self.config).commands)
 
     def __call__(self, genes: np.ndarray, config: EpisodeConfig | None = None) -> Metrics:
         if self.worlds:
             return self._in_worlds(np.atleast_2d(genes), self._config(config))
-        return self.score(self.trajectories(genes, config))
+        config = self._config(config)
+        return self.score(self.trajectories(genes, config), config)
 
     def _in_worlds(self, genes: np.ndarray, config: EpisodeConfig) -> Metrics:
         """Every candidate in every world of `self.worlds` (the nominal one first): fitness is the
@@ -119,7 +126,7 @@ class Evaluator:
         traj = self.in_each(genes, self.worlds, config)
         nominal = np.arange(population) * k
         self._last = (genes, config, traj.rows(nominal))
-        every = self.task.score(traj)
+        every = self.score(traj, config)
         values = {f.name: getattr(every, f.name) for f in dataclasses.fields(Metrics)}
         chosen = {name: (tuple(v[i] for i in nominal) if name == "failure" else v[nominal]) for name, v in values.items()}
         worst = self.gait.worlds_worst or k
@@ -144,7 +151,7 @@ class Evaluator:
         """One candidate (genes (n,)) from `count` perturbed starts of the nominal world (`sim.trials`),
         over `episode_s`: one metrics row a trial."""
         config = dataclasses.replace(self.config, episode_s=episode_s)
-        return self.score(self.in_each(np.atleast_2d(genes)[:1], trial_worlds(count, key, sigma_rad), config))
+        return self.score(self.in_each(np.atleast_2d(genes)[:1], trial_worlds(count, key, sigma_rad), config), config)
 
     def nominal(self, genes: np.ndarray, episode_s: float) -> Metrics:
         """One candidate (genes (n,)) over `episode_s` in the nominal world, from t = 0 (a replay's numbers)."""
@@ -154,7 +161,7 @@ class Evaluator:
         else:
             traj = self.engine.simulate(self.commands(genes, config), config, self.task)
         self.steps_simulated += traj.steps_simulated
-        return self.score(traj)
+        return self.score(traj, config)
 
     def validate(self, index: int, episode_s: float) -> Metrics:
         """Candidate `index` of the last call over `episode_s` seconds in the first world of the call
@@ -164,16 +171,17 @@ class Evaluator:
         if self._last is None:
             raise RuntimeError("validate() before any evaluation")
         genes, config, earlier = self._last
-        longer = dataclasses.replace(config, episode_s=episode_s)
+        # a walk engine validates on the validation schedule, not on its generation's training one
+        longer = dataclasses.replace(self.config if self.gait.command else config, episode_s=episode_s)
         row = earlier.rows(np.array([index]))
         first = self.worlds[0] if self.worlds else World()
         plain = dataclasses.replace(first, start=None) == World() and len(self.worlds) <= 1
         if row.fall_step[0] >= 0 or episode_s < config.episode_s or self.gait.closed_loop or config.tau_factors or not plain:
             if not self.worlds:
                 return self(genes[index : index + 1], longer)
-            return self.score(self.in_each(genes[index : index + 1], (first,), longer))
+            return self.score(self.in_each(genes[index : index + 1], (first,), longer), longer)
         start_tick = int(row.chunk_step[0]) // self.robot.control_substeps
         traj = self.engine.simulate(self.commands(genes[index : index + 1], longer)[:, start_tick:], longer, self.task,
                                     resume=row)
         self.steps_simulated += traj.steps_simulated
-        return self.score(traj)
+        return self.score(traj, longer)

@@ -6,6 +6,7 @@ evaluation, replay and race all score through it, so a lane of a race scores as 
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import mujoco
@@ -13,6 +14,7 @@ import numpy as np
 
 from gaitgen.robots import RobotModel
 from gaitgen.sensing.posture import fallen, heading_track
+from gaitgen.sim.tracking import tracking_fitness
 
 FAILED_FITNESS = -1.0  # below any robot that merely fell (those score about 0 or more)
 METRICS = (
@@ -58,7 +60,8 @@ class Metrics:
 @dataclass(frozen=True)
 class Task:
     """Walk along `target`: F = (d_target - 0.5 |d_side| - heading_weight |turn|) * t_standing / T;
-    or, for a turning gait (`turn` +1 left, -1 right), F = (turn x yaw - drift_weight |d|) * t_standing / T."""
+    or, for a turning gait (`turn` +1 left, -1 right), F = (turn x yaw - drift_weight |d|) * t_standing / T;
+    or, for a walk engine scored on a command schedule, how well it tracked it (`sim.tracking`)."""
 
     target: np.ndarray  # unit (x, y) direction on the floor
     mass_kg: float
@@ -67,6 +70,7 @@ class Task:
     gravity: float = 9.81
     turn: float = 0.0  # +1: scored on turning left, -1 right, 0: on travel along target
     drift_weight: float = 0.0  # a turning gait's penalty, rad per m of travel
+    sigma: tuple[float, float, float] | None = None  # a walk engine's tracking widths (its [command] sigma)
 
     @classmethod
     def of(cls, robot: RobotModel, target=FORWARD, heading_weight: float = 0.0, turn: float = 0.0,
@@ -77,13 +81,15 @@ class Task:
 
     @classmethod
     def for_gait(cls, robot: RobotModel, gait) -> Task:
-        return cls.of(robot, gait.target, gait.heading_weight, gait.turn, gait.drift_weight)
+        task = cls.of(robot, gait.target, gait.heading_weight, gait.turn, gait.drift_weight)
+        return task if gait.command is None else dataclasses.replace(task, sigma=tuple(gait.command.sigma))
 
     def fallen(self, height: np.ndarray, quat: np.ndarray) -> np.ndarray:
         return fallen(height, quat, self.stand_height)
 
-    def score(self, traj) -> Metrics:
-        """Metrics of `Trajectories`, with displacements measured at the end or at the fall.
+    def score(self, traj, commands=()) -> Metrics:
+        """Metrics of `Trajectories`, with displacements measured at the end or at the fall; a walk
+        engine's fitness is its tracking of `commands` (the episode's schedule) when given.
 
         Displacements are of the torso on the floor from the reset pose; T and t_standing count
         the episode after the settle period; turn is the torso's heading change (rad). Sideways
@@ -111,6 +117,8 @@ class Task:
             fitness = (self.turn * turn - self.drift_weight * travelled) * standing / episode
         else:
             fitness = (d_target - 0.5 * np.abs(d_side) - self.heading_weight * np.abs(turn)) * standing / episode
+        if self.sigma is not None and commands:
+            fitness = tracking_fitness(traj, commands, self.sigma, standing / episode)
         failed = np.array([f is not None for f in traj.failure])
         fitness = np.where(failed, FAILED_FITNESS, fitness)
 

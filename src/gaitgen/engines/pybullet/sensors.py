@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from gaitgen.engines.pybullet.robot import PyBulletRobot, pb
+from gaitgen.sensing.posture import heading
 from gaitgen.sensing.sensors import torso_angles
 from gaitgen.sensing.state import state_keys
 
@@ -50,10 +51,11 @@ class BulletSensors:
         for link, centres, halves in self._feet:
             kg = self._cells(link, centres, halves) / self.gravity
             parts += [kg, [kg.sum()]]
-        quat = world.torso()[3:7]  # wxyz of the torso link frame
+        pose = world.torso()
+        quat = pose[3:7]  # wxyz of the torso link frame
         w, x, y, z = quat
         omega = _rotation([x, y, z, w]).T @ np.array(pb.getBaseVelocity(world.body, physicsClientId=cid)[1])
-        parts += [torso_angles(quat), omega]
+        parts += [torso_angles(quat), omega, pose[0:2], [heading(quat)]]
         return np.concatenate(parts)
 
     def _cells(self, link: int, centres: np.ndarray, halves: np.ndarray) -> np.ndarray:
