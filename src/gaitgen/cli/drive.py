@@ -1,4 +1,5 @@
-"""`gaitgen drive SCHEDULE`: one robot, one CPG, walking a schedule of commands."""
+"""`gaitgen drive SCHEDULE`: one robot, one CPG, walking a schedule of commands: gait names through the
+Driver, or velocities (and --random, --goto) through the walk engine (`drive.velocity`)."""
 
 from __future__ import annotations
 
@@ -7,7 +8,8 @@ from typing import Any
 
 from gaitgen.cli.playback import output
 from gaitgen.cli.support import command, emit
-from gaitgen.options import inward, positive
+from gaitgen.errors import UsageError
+from gaitgen.options import inward, positive, within
 
 SCHEDULE_HELP = (
     "when to do what: 'TIME:COMMAND[@SPEED] ...' in seconds from the start, e.g. "
@@ -24,7 +26,40 @@ def _schedule(text: str):
     return read_schedule(text)
 
 
+def _any_schedule(text: str):
+    """A gait-name schedule (the Driver's), or a velocity one (the walk engine's), checked for syntax here."""
+    from gaitgen.drive.velocity import is_velocity_schedule, read_velocities
+
+    return read_velocities(text) if is_velocity_schedule(text) else _schedule(text)
+
+
+def _pose(text: str) -> tuple[float, float, float]:
+    parts = text.split(",")
+    try:
+        pose = tuple(float(v) for v in parts)
+    except ValueError:
+        pose = ()
+    if len(pose) != 3 or not all(abs(v) < 1e3 for v in pose):
+        raise argparse.ArgumentTypeError(f"--goto: must be X,Y,THETA (m, m, rad relative to the start), got {text!r}")
+    return pose  # type: ignore[return-value]
+
+
 def cmd_drive(args: argparse.Namespace) -> None:
+    from gaitgen.drive.velocity import VelocitySegment
+
+    modes = [args.schedule is not None, args.random is not None, args.goto is not None]
+    if sum(modes) != 1:
+        raise UsageError("drive: give one of SCHEDULE, --random N or --goto X,Y,THETA")
+    if args.schedule is not None and not (args.schedule and isinstance(args.schedule[0], VelocitySegment)):
+        if args.engine is not None:
+            raise UsageError("drive: --engine drives velocity schedules, --random and --goto, not gait names")
+        return _drive_gaits(args)
+    from gaitgen.cli.drive_engine import drive_engine
+
+    drive_engine(args)
+
+
+def _drive_gaits(args: argparse.Namespace) -> None:
     from gaitgen.drive.run import drive, segment_rows, shipped_speed_maps
     from gaitgen.drive.schedule import check_length, default_seconds
     from gaitgen.robots import DEFAULT_ROBOT, load
@@ -81,7 +116,18 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     parser = command(sub, "drive", "one robot, one CPG that never restarts, walking a schedule of commands "
                                    "(forward, left, right, turns, stop), each switch a continuous morph: 1 s, a stop 2.5 s, "
                                    "a change of gait 3 s (a stop, then the new gait fades in)", cmd_drive)
-    parser.add_argument("schedule", metavar="SCHEDULE", type=_schedule, help=SCHEDULE_HELP)
+    parser.add_argument("schedule", metavar="SCHEDULE", type=_any_schedule, nargs="?", default=None,
+                        help=SCHEDULE_HELP + "; or velocities for the walk engine: 'TIME:VX,VY,YAW[~RAMP_S] ...' "
+                             "(m/s, m/s, rad/s), e.g. '0:0.2,0,0 5:0.1,0.1,0.5~1 10:0,0,0'")
+    parser.add_argument("--random", type=positive(int, "--random", 1000), default=None, metavar="N",
+                        help="the walk engine on N random joystick schedules (a new command every 2-4 s in its box); "
+                             "reports falls and the RMS tracking error over every segment's last second")
+    parser.add_argument("--goto", type=_pose, default=None, metavar="X,Y,THETA",
+                        help="the walk engine walks to this pose (m, m, rad, relative to the start) and stops")
+    parser.add_argument("--engine", default=None, metavar="RESULT",
+                        help="the walk engine to drive (a result of a gait with a [command] box; default: the shipped walk)")
+    parser.add_argument("--seed", type=within(int, "--seed", 0), default=0,
+                        help="--random's schedules are drawn from (seed, schedule); default 0")
     parser.add_argument("--seconds", type=positive(float, "--seconds"), default=None,
                         help="length of the run (default: the last segment's start + 6 s); every segment must "
                              "start before it")

@@ -34,7 +34,7 @@ def cmd_naoqi_sim(args: argparse.Namespace) -> None:
     stdout_to_stderr()  # libqi's log lines: stderr
     ready = sys.stderr if args.json else sys.stdout  # --json: the summary is stdout's only line
     summary = serve(load(DEFAULT_ROBOT), args.listen, args.seconds, lambda url: print(f"READY {url}", file=ready, flush=True),
-                    tuple(args.hide_key), args.video)
+                    tuple(args.hide_key), args.video, _engine(args.engine))
 
     def human(s: dict[str, Any]) -> None:
         print(f"served {s['seconds']:g} s at {s['url']}: {s['ticks']} ticks, {s['late_ticks']} late (> 5 ms), "
@@ -50,6 +50,16 @@ def cmd_naoqi_sim(args: argparse.Namespace) -> None:
     os._exit(0)
 
 
+def _engine(name: str):
+    """The walk engine behind ALMotion's move calls: a result of a [command] gait; "none" for no engine."""
+    if name == "none":
+        return None
+    from gaitgen.drive.velocity import engine_of
+    from gaitgen.results import read_result
+
+    return engine_of(read_result(name), 1, 1.0)[0]
+
+
 def _add_naoqi_sim(sub: argparse._SubParsersAction) -> None:
     parser = command(sub, "naoqi-sim", "serve the simulated Nao over NAOqi (qi): ALMotion and ALMemory, real time",
                      cmd_naoqi_sim, json_help="at exit, print one JSON object (ticks, lateness, fall)")
@@ -59,6 +69,9 @@ def _add_naoqi_sim(sub: argparse._SubParsersAction) -> None:
                         help="stop after this many seconds (default: until Ctrl-C / SIGTERM)")
     parser.add_argument("--video", metavar="PATH.mp4", type=output("--video", ".mp4"),
                         help="film the robot (a camera that follows it, 25 frames/s), written when serving ends")
+    parser.add_argument("--engine", default="walk", metavar="RESULT",
+                        help="the walk engine that answers ALMotion.move / moveToward / moveTo / stopMove (default: the "
+                             "shipped walk; 'none': move calls are refused)")
     parser.add_argument("--hide-key", action="append", default=[], metavar="KEY",
                         help="answer this ALMemory key as unknown, as a robot without that sensor (repeatable; "
                              "to test a deploy's sensor check)")
@@ -142,6 +155,54 @@ def _add_deploy(sub: argparse._SubParsersAction) -> None:
                         help="seconds a robot may take to answer a call before it counts as lost (default 2)")
 
 
+def cmd_walk_service(args: argparse.Namespace) -> None:
+    from gaitgen.drive.velocity import ENGINE_RESULT, engine_of
+    from gaitgen.naoqi.names import check_url
+    from gaitgen.results import read_result
+
+    check_url(args.url)
+    result = read_result(args.engine or ENGINE_RESULT)
+    engine_of(result, 1, 1.0)  # not a walk engine: one line, before connecting
+    _need_qi()
+    from gaitgen.naoqi.link import RobotLost
+    from gaitgen.naoqi.qilog import stdout_to_stderr
+    from gaitgen.naoqi.walk_service import walk_service
+
+    stdout_to_stderr()
+    ready = sys.stderr if args.json else sys.stdout
+    try:
+        summary = walk_service(result, args.url, args.timeout, args.seconds,
+                               lambda name: print(f"READY {name} at {args.url}", file=ready, flush=True))
+    except RobotLost as lost:
+        print(f"error: {lost}", file=sys.stderr)
+        raise SystemExit(1) from None
+
+    def human(s: dict[str, Any]) -> None:
+        print(f"{s['service']} ({s['engine']}) on {s['url']}: {s['seconds']:.2f} s, stopped by {s['stopped_by']}"
+              f"{', fell' if s['fell'] else ''}; {s['ticks']} ticks, {s['late_ticks']} late (> 5 ms)")
+
+    emit(summary, args.json, human)
+    sys.stdout.flush()
+    if summary["fell"]:
+        print(f"error: the robot fell {summary['seconds']:.2f} s into the walk service at {summary['url']}; it rested",
+              file=sys.stderr)
+        raise SystemExit(1)
+
+
+def _add_walk_service(sub: argparse._SubParsersAction) -> None:
+    parser = command(sub, "walk-service", "run the walk engine on a Nao (or naoqi-sim) in deploy's 10 ms loop, behind a "
+                     "GaitgenWalk qi service with ALMotion's move, moveToward, moveTo, stopMove, moveIsActive and "
+                     "getRobotVelocity", cmd_walk_service)
+    parser.add_argument("--url", default="tcp://127.0.0.1:9559", metavar="tcp://HOST:PORT",
+                        help="the robot's NAOqi (default tcp://127.0.0.1:9559)")
+    parser.add_argument("--engine", default=None, metavar="RESULT",
+                        help="the walk engine (a result of a [command] gait; default: the shipped walk)")
+    parser.add_argument("--seconds", type=positive(float, "--seconds"), default=None,
+                        help="serve this long, then the soft stop and rest (default: until Ctrl-C / SIGTERM)")
+    parser.add_argument("--timeout", type=positive(float, "--timeout"), default=2.0,
+                        help="seconds a robot may take to answer a call before it counts as lost (default 2)")
+
+
 def add_commands(sub: argparse._SubParsersAction) -> None:
-    for add in (_add_naoqi_sim, _add_deploy):
+    for add in (_add_naoqi_sim, _add_deploy, _add_walk_service):
         add(sub)

@@ -39,8 +39,7 @@ class WalkEngine:
         self.rows = cpg.shape[0]
         self.shaper = CommandShaper(robot, joint_ids, self.rows, config.settle_s)
         self._dt = robot.biped.physics.control_period
-        self._schedule = (command_at(config.commands, np.arange(config.ticks(robot)) * self._dt)
-                          if config.commands else None)
+        self._schedule = config.commands or None
         self._accel = np.asarray(box.accel) * self._dt
         self._scale = np.maximum(np.abs(box.low), np.abs(box.high))
         self.wanted = np.zeros((self.rows, 3))  # what was asked for
@@ -63,7 +62,7 @@ class WalkEngine:
 
     def __call__(self, tick: int, readings: np.ndarray | None) -> np.ndarray:
         if self._schedule is not None and not self._stopping:
-            self.wanted[:] = self._schedule[min(tick, len(self._schedule) - 1)]
+            self.wanted[:] = command_at(self._schedule, np.array([tick * self._dt]))[0]
         self.current += np.clip(self.wanted - self.current, -self._accel, self._accel)
         idle = np.all(np.abs(self.wanted) <= IDLE * self._scale, axis=1)
         self._gate = np.clip(self._gate + np.where(idle, -self._dt / STOP_S, self._dt / START_S), 0.0, 1.0)

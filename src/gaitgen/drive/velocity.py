@@ -30,7 +30,9 @@ from gaitgen.sim.trajectories import Trajectories
 
 ENGINE_RESULT = "walk"  # the shipped walk engine (src/gaitgen/gaits/results/walk.json)
 _TOKEN = re.compile(r"^(?P<at>[^:\s]+):(?P<c>[^:~\s]+,[^:~\s]+,[^:~\s]+)(?:~(?P<ramp>[^:~\s]+))?$")
-ARRIVED_M, ARRIVED_RAD = 0.03, 0.03  # the goal planner stops within this of the goal
+ARRIVED_M, ARRIVED_RAD = 0.05, 0.05  # the goal planner stops within this of the goal
+CLOSE_M, CLOSE_RAD, STALL_S = 0.10, 0.10, 3.0  # within this and no closer for STALL_S: as close as it gets, stop
+MIN_SPEED = (0.06, 0.25)  # m/s, rad/s: the slowest approach it commands (slower, the engine barely steps)
 GAIN = np.array([1.2, 1.2, 1.5])  # 1/s: the goal planner's command per unit of error (m, m, rad)
 
 
@@ -120,18 +122,39 @@ class Joystick:
 
 
 class GoalPlanner:
-    """Walk to a pose (x, y, theta) relative to the start: each tick the pose error in the robot's
-    frame times GAIN is the command, clipped to the box and scaled onto its ellipsoid, until within
-    ARRIVED_M and ARRIVED_RAD; then (0, 0, 0), and the engine stops. The pose comes in as readings
-    (ODOMETRY_KEYS: the simulation's torso pose; ALMotion's odometry on the robot)."""
+    """Walk to a pose (x, y, theta) relative to the start, as a walk engine's path planner does: far
+    from the goal, turn to face it and walk forward (the engine's fastest direction, side-stepping
+    only what is left over); near it, an omnidirectional approach that turns to the goal's heading.
+    Each tick the command is GAIN x that error in the robot's frame, clipped to the box and scaled
+    onto its ellipsoid, until within ARRIVED_M and ARRIVED_RAD; then (0, 0, 0), and the engine
+    stops. The pose comes in as readings (ODOMETRY_KEYS: the simulation's torso pose; ALMotion's
+    odometry on the robot)."""
 
     rows = 1
+    NEAR_M, BLEND_M = 0.15, 0.35  # facing the goal beyond NEAR + BLEND, its heading within NEAR
 
     def __init__(self, engine: WalkEngine, goal, start=(0.0, 0.0, 0.0)) -> None:
         self.engine = engine
         self.keys = engine.keys + ODOMETRY_KEYS
         self.goal, self.start = np.asarray(goal, dtype=float), np.asarray(start, dtype=float)
         self.arrived_tick: int | None = None
+        self._best, self._best_tick = np.inf, 0  # the closest it came (m, a radian worth ARRIVED_M / ARRIVED_RAD), when
+
+    def wanted(self, error: np.ndarray) -> np.ndarray:
+        """The command for an error (forward m, left m, turn rad) in the robot's frame."""
+        distance = float(np.hypot(*error[:2]))
+        far = float(np.clip((distance - self.NEAR_M) / self.BLEND_M, 0.0, 1.0))
+        bearing = float(np.arctan2(error[1], error[0]))
+        turn = far * bearing + (1.0 - far) * error[2]
+        ahead = max(float(np.cos(bearing)), 0.0) if far > 0 else 1.0
+        command = GAIN * np.array([error[0] * ahead, error[1] * (1.0 - 0.7 * far), turn])
+        linear, angular = float(np.hypot(*command[:2])), abs(float(command[2]))
+        if distance >= ARRIVED_M and linear < MIN_SPEED[0]:  # a crawl the engine would take for a stop
+            command[:2] *= MIN_SPEED[0] / max(linear, 1e-9)
+        if abs(error[2]) >= ARRIVED_RAD and far == 0 and angular < MIN_SPEED[1]:
+            command[2] *= MIN_SPEED[1] / max(angular, 1e-9)
+        box = self.engine.box
+        return box.limit(np.clip(command, box.low, box.high))
 
     def error(self, pose: np.ndarray) -> np.ndarray:
         """The goal in the robot's frame: (forward m, left m, turn rad)."""
@@ -142,14 +165,21 @@ class GoalPlanner:
         turn = np.angle(np.exp(1j * (self.start[2] + self.goal[2] - pose[2])))
         return np.array([ch * d[0] + sh * d[1], -sh * d[0] + ch * d[1], turn])
 
+    def next_command(self, tick: int, pose) -> np.ndarray:
+        """The command for the robot at `pose` (x, y, heading) on tick `tick`: (0, 0, 0) from arrival on."""
+        error = self.error(np.asarray(pose, dtype=float))
+        distance = float(np.hypot(*error[:2])) + abs(float(error[2])) * ARRIVED_M / ARRIVED_RAD
+        if distance < self._best - 0.01:
+            self._best, self._best_tick = distance, tick
+        close = np.hypot(*error[:2]) < CLOSE_M and abs(error[2]) < CLOSE_RAD
+        stalled = close and (tick - self._best_tick) * self.engine.robot.biped.physics.control_period > STALL_S
+        if self.arrived_tick is None and ((np.hypot(*error[:2]) < ARRIVED_M and abs(error[2]) < ARRIVED_RAD) or stalled):
+            self.arrived_tick = tick
+        return np.zeros(3) if self.arrived_tick is not None else self.wanted(error)
+
     def __call__(self, tick: int, readings: np.ndarray | None) -> np.ndarray:
         own, pose = readings[:, : len(self.engine.keys)], readings[0, len(self.engine.keys) :]
-        error = self.error(pose)
-        if self.arrived_tick is None and np.hypot(*error[:2]) < ARRIVED_M and abs(error[2]) < ARRIVED_RAD:
-            self.arrived_tick = tick
-        box = self.engine.box
-        wanted = np.zeros(3) if self.arrived_tick is not None else np.clip(GAIN * error, box.low, box.high)
-        self.engine.command(wanted)
+        self.engine.command(self.next_command(tick, pose))
         return self.engine(tick, own if self.engine.keys else None)
 
     def stop(self) -> float:

@@ -25,6 +25,7 @@ from gaitgen.gaits.sprint import sprint_factors
 if TYPE_CHECKING:
     from gaitgen.robots import RobotModel
 
+
 @dataclass(frozen=True)
 class Contact:
     """At each heel strike, pull the first oscillator's phase toward `phase` (a gene) by `gain` (a gene)."""
@@ -197,8 +198,7 @@ def _check_joints(data: dict[str, Any], label: str, robot: RobotModel | None) ->
 
 
 def _nearest(name: str, valid) -> str:
-    near = difflib.get_close_matches(name, list(valid), n=1)
-    return f" (did you mean {near[0]}?)" if near else ""
+    return f" (did you mean {near[0]}?)" if (near := difflib.get_close_matches(name, list(valid), n=1)) else ""
 
 
 def _parse(data: dict[str, Any], source: str, where: str) -> Gait:
@@ -242,8 +242,7 @@ def _parse(data: dict[str, Any], source: str, where: str) -> Gait:
 
 
 def _contact(table: dict[str, Any] | None, where: str) -> Contact | None:
-    return None if table is None else Contact(_range(table["gain"], f"{where}feedback.contact.gain"),
-                                              _range(table["phase"], f"{where}feedback.contact.phase"))
+    return None if table is None else Contact(*(_range(table[k], f"{where}feedback.contact.{k}") for k in ("gain", "phase")))
 
 
 def _reflex(rule: dict[str, Any], where: str) -> Reflex:
@@ -256,10 +255,7 @@ def _reflex(rule: dict[str, Any], where: str) -> Reflex:
 
 def offset_interval(gait: Gait, joint: str) -> tuple[float, float]:
     """The postures a joint's offset gene can give: a follower's is relative to its leader's."""
-    low, high = gait.offset_ranges[joint]
-    if joint not in gait.offset_follows:
-        return low, high
-    leader, factor = gait.offset_follows[joint]
+    (low, high), (leader, factor) = gait.offset_ranges[joint], gait.offset_follows.get(joint, (joint, 0.0))
     ends = [factor * v for v in gait.offset_ranges[leader]]
     return low + min(ends), high + max(ends)
 
@@ -271,10 +267,9 @@ def _validate(gait: Gait, label: str, robot: RobotModel | None) -> None:
     if ("target" in data) == bool(gait.turn):
         raise UsageError(f"gait {label}: give either target (a walk's direction) or fitness.turn (a turning gait), "
                          f"{'not both' if gait.turn else 'one of them'}")
-    if gait.mirror_phase_range and not gait.mirror:
-        raise UsageError(f"gait {label}: genes.mirror_phase: only means something with network.mirror = true")
-    if gait.unmirrored and not gait.mirror:
-        raise UsageError(f"gait {label}: network.unmirrored: only means something with network.mirror = true")
+    for key, value in (("genes.mirror_phase", gait.mirror_phase_range), ("network.unmirrored", gait.unmirrored)):
+        if value and not gait.mirror:
+            raise UsageError(f"gait {label}: {key}: only means something with network.mirror = true")
     try:
         network = gait.network
     except ValueError as error:

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import signal
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -163,11 +164,14 @@ class _Signals:
             signal.signal(sg, handler)
 
 
-def deploy(plan: Job, url: str, timeout: float) -> dict[str, Any]:
-    """Deploy a job (`gait_job` of a result's plan, `naoqi.schedule.schedule_job` of a drive schedule)."""
+def deploy(plan: Job, url: str, timeout: float, setup: Callable[[QiLink], None] | None = None) -> dict[str, Any]:
+    """Deploy a job (`gait_job` of a result's plan, `naoqi.schedule.schedule_job` of a drive schedule,
+    the walk service's); `setup(link)` runs after the checks, before any motion (a service to register)."""
     link = QiLink(url, timeout)
     try:
         check_robot(link, plan)
+        if setup is not None:
+            setup(link)
         with _Signals() as signals:
             return _run(link, plan, signals)
     except RobotRefused as refused:

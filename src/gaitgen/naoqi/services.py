@@ -30,6 +30,7 @@ from gaitgen.errors import UsageError
 from gaitgen.naoqi.names import BodyNames, NaoqiError, check_url, plain, values
 from gaitgen.naoqi.qilog import quiet
 from gaitgen.naoqi.simulator import SimNao
+from gaitgen.naoqi.walk import WalkSession
 from gaitgen.robots import RobotModel
 from gaitgen.sensing.keys import FALL_KEY
 from gaitgen.sim.render import VIDEO_FPS, frame_stride, frames, save_video
@@ -147,11 +148,33 @@ class ALMotion(_Service):
     def robotIsFallen(self):
         return self._do("robotIsFallen", lambda: self._sim.fallen_now)
 
+    # ---- the walk engine (`naoqi.walk`): ALMotion's move calls
+    @qi.nobind
+    def _walk(self, method: str):
+        if self._sim.walk is None:
+            raise NaoqiError(f"ALMotion::{method}: this naoqi-sim has no walk engine (start it with --engine RESULT)")
+        return self._sim.walk
+
+    def move(self, x, y, theta):
+        return self._do("move", lambda: self._walk("move").move(x, y, theta))
+
+    def moveToward(self, x, y, theta):
+        return self._do("moveToward", lambda: self._walk("moveToward").moveToward(x, y, theta))
+
+    def moveTo(self, x, y, theta):
+        promise = qi.Promise()
+        failed = self._do("moveTo", lambda: self._walk("moveTo").moveTo(
+            x, y, theta, lambda: promise.setValue(None), promise.setError))
+        return promise.future() if failed is None else failed
+
     def moveIsActive(self):
-        return self._do("moveIsActive", lambda: False)  # no walk engine here: never moving
+        return self._do("moveIsActive", lambda: self._sim.walk is not None and self._sim.walk.moveIsActive())
 
     def stopMove(self):
-        return self._do("stopMove", lambda: None)
+        return self._do("stopMove", lambda: self._sim.walk is not None and self._sim.walk.stopMove())
+
+    def getRobotVelocity(self):
+        return self._do("getRobotVelocity", lambda: self._walk("getRobotVelocity").getRobotVelocity())
 
 
 def _lists(method: str, joints: list[str], given: Any) -> list[np.ndarray]:
@@ -200,7 +223,7 @@ def listen_cause(text: str) -> str:
 
 
 def serve(robot: RobotModel, url: str, seconds: float | None, on_ready: Callable[[str], None],
-          hidden: tuple[str, ...] = (), video: Path | None = None) -> dict[str, Any]:
+          hidden: tuple[str, ...] = (), video: Path | None = None, engine: Any = None) -> dict[str, Any]:
     """Serve the simulated Nao at `url` until SIGINT/SIGTERM (or `seconds`); the run's figures.
 
     With `video`, the physics thread keeps a qpos at the video's frame rate (a copy, nothing
@@ -208,6 +231,8 @@ def serve(robot: RobotModel, url: str, seconds: float | None, on_ready: Callable
     """
     check_url(url)
     sim = SimNao(robot)
+    if engine is not None:  # a walk engine (`control.walk.WalkEngine`, one row) behind ALMotion's move calls
+        sim.walk = WalkSession(engine, sim.position)
     if video is not None:
         sim.film, sim.film_every = [], frame_stride(sim.period)
     quiet()

@@ -17,6 +17,8 @@ What ALMotion asks for becomes, per motor:
   measured figure: an unpowered Nao joint is held by its gearbox; with the powered servo's
   0.03 N m the limp crouch of `rest` tips over here, with 0.2 it stays, and a limp arm still
   falls under gravity).
+- a walk (`walk`, a `naoqi.walk.WalkSession`: ALMotion's move calls) drives every motor while it is
+  active, from the readings of the tick before (its reflexes, as in simulation); a fall ends it.
 Sensor values (gaitgen.sensing.keys, ALMemory's keys) and the fall flag are read after each tick.
 All state is behind `lock`; callers (the qi services) hold it for each call.
 """
@@ -28,6 +30,7 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -87,6 +90,7 @@ class SimNao:
         self.fallen_now = False
         self.film: list[np.ndarray] | None = None  # qpos every `film_every` ticks, for --video
         self.film_every = 1
+        self.walk: Any = None  # a naoqi.walk.WalkSession, set by the services when there is a walk engine
         self.set_stiffness(np.arange(nu), np.ones(nu))
         self._read()
 
@@ -152,6 +156,14 @@ class SimNao:
                     del task.paths[motor]
             if not task.paths:
                 ends.append(task)
+        finished: list[Callable[[], None]] = []
+        if self.walk is not None and self.walk.active:
+            keys = self.walk.keys
+            readings = self.values[[self.sensors.index[k] for k in keys]][None] if keys else None
+            wanted = self.walk(self.ticks, readings)[0]
+            self.goal, free_speed[:] = wanted.copy(), False
+        if self.walk is not None:
+            finished, self.walk.finished = self.walk.finished, []
         step = np.where(free_speed, np.minimum(self.speed, self.max_step), self.max_step)
         self.ctrl = self.ctrl + np.clip(wanted - self.ctrl, -step, step)
         limp = self.stiffness <= 0.0
@@ -166,8 +178,10 @@ class SimNao:
         if self.film is not None and self.ticks % self.film_every == 0:
             self.film.append(self.data.qpos.copy())
         self._read()
+        if self.fallen_now and self.walk is not None and self.walk.active:
+            self.walk.fell()
         self.tasks = [t for t in self.tasks if t not in ends]
-        return [t.on_done for t in ends if t.on_done is not None]
+        return [t.on_done for t in ends if t.on_done is not None] + finished
 
     def run(self, stop: threading.Event, seconds: float | None = None) -> None:
         """Tick in real time until `stop` is set (or `seconds` of sim time have run)."""

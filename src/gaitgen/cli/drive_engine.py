@@ -1,0 +1,65 @@
+"""`gaitgen drive` on the walk engine: a velocity schedule, --random N schedules, or --goto X,Y,THETA."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from gaitgen.cli.support import emit
+
+RANDOM_SECONDS, GOTO_SECONDS = 60.0, 40.0  # the defaults of --random's schedules and of a --goto's time limit
+
+
+def drive_engine(args: argparse.Namespace) -> None:
+    from gaitgen.drive.velocity import ENGINE_RESULT, engine_of, goto, random_schedules, rms, run_schedules, segment_table
+    from gaitgen.results import read_result
+
+    result = read_result(args.engine or ENGINE_RESULT)
+    engine_of(result, 1, 1.0)  # a result that is no walk engine: one line, before anything runs
+    box = result.gait.command
+    if args.video is not None or args.plot is not None:
+        from gaitgen.errors import UsageError
+
+        raise UsageError("drive: --video and --plot draw gait-name schedules; a walk engine's run reports its table")
+    if args.goto is not None:
+        out = goto(result, args.goto, args.seconds or GOTO_SECONDS)
+        out.pop("traj")
+        out["engine"] = result.name
+        return emit(out, args.json, _human_goto)
+    if args.random is not None:
+        seconds = args.seconds or RANDOM_SECONDS
+        schedules = random_schedules(box, args.random, seconds, args.seed)
+    else:
+        schedules = [args.schedule]
+        for segment in args.schedule:
+            box.check(segment.command, f"schedule: {segment.at:g}:{','.join(f'{v:g}' for v in segment.command)}")
+        seconds = args.seconds or args.schedule[-1].at + 6.0
+    traj = run_schedules(result, schedules, seconds)
+    table = segment_table(traj, schedules, seconds)
+    falls = [k for k in range(len(schedules)) if traj.fall_step[k] >= 0]
+    summary: dict[str, Any] = {"engine": result.name, "seconds": seconds, "schedules": len(schedules),
+                               "falls": len(falls), "fell_schedules": falls, **rms(table), "segments": table}
+    if args.random is None:
+        summary["fell"] = bool(falls)
+        step = int(traj.fall_step[0])
+        summary["fall_time_s"] = None if step < 0 else round((step + 1) * traj.timestep, 3)
+    emit(summary, args.json, _human)
+
+
+def _human(s: dict[str, Any]) -> None:
+    print(f"walk engine {s['engine']}: {s['schedules']} schedule(s) of {s['seconds']:g} s, {s['falls']} fell; "
+          "velocities in the robot's frame over each segment's last second")
+    print(f"{'#':>3}  {'t0 (s)':>6}  {'commanded vx, vy, yaw':>24}  {'measured vx, vy, yaw':>24}")
+    for row in s["segments"]:
+        wanted = ", ".join(f"{v:+.2f}" for v in row["command"])
+        got = "fell" if row["vx"] is None else ", ".join(f"{row[k]:+.2f}" for k in ("vx", "vy", "yaw_rate"))
+        print(f"{row['schedule']:>3}  {row['t0']:>6.1f}  {wanted:>24}  {got:>24}")
+    cells = [f"{axis} {s['rms_' + axis]:.3f}" if s["rms_" + axis] is not None else f"{axis} —" for axis in ("vx", "vy", "yaw")]
+    print(f"RMS tracking error (m/s, m/s, rad/s): {', '.join(cells)}")
+
+
+def _human_goto(s: dict[str, Any]) -> None:
+    x, y, theta = s["goal"]
+    state = "fell" if s["fell"] else (f"arrived after {s['seconds']:.1f} s" if s["seconds"] is not None else "did not arrive")
+    print(f"walk engine {s['engine']} to ({x:g} m, {y:g} m, {theta:g} rad): {state}; "
+          f"ended {s['error_m'] * 100:.1f} cm and {s['error_rad']:.3f} rad from the goal")
