@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Regenerate the evolved results shipped in src/gaitgen/gaits/results/ (what `gaitgen replay NAME`,
 # `race NAME`, `transfer NAME`, `robustness NAME` and `deploy NAME` run without evolving first):
-# one `gaitgen evolve GAIT --seed 21` with the defaults per shipped gait. Same seed and the versions of
+# one `gaitgen evolve GAIT --seed 21` with the defaults per shipped gait (the walk engine's gait, `walk`, with
+# the options of RUN_OPTIONS below: a population of 24, 250 generations of 16 s episodes). Same seed and the versions of
 # constraints.txt, same best.json, so the files are reproduced exactly; a killed run continues where it
 # stopped. A result ships only if it also walks 300 s and survives 20 perturbed starts
 # (`gaitgen replay --seconds 300`, `gaitgen replay --trials 20`); the checks are written beside the run.
@@ -13,13 +14,17 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 seed=${SEED:-21}
 gaits=("$@")
-[ ${#gaits[@]} -gt 0 ] || gaits=(frontal lateral-left lateral-right turn-left turn-right frontal-feedback frontal-robust frontal-sprint)
+[ ${#gaits[@]} -gt 0 ] || gaits=(frontal lateral-left lateral-right turn-left turn-right frontal-feedback frontal-robust frontal-sprint walk)
+declare -A RUN_OPTIONS=([walk]="--population 24 --generations 250 --episode 16")
 
 evolve() {  # evolve GAIT SEED OUT: a fresh run, or the rest of a killed one
+  local options=${RUN_OPTIONS[$1]:-}
   if [ -f "$3/checkpoint" ]; then
-    .venv/bin/gaitgen evolve --out "$3" --resume
+    # shellcheck disable=SC2086
+    .venv/bin/gaitgen evolve "$1" --seed "$2" $options --out "$3" --resume
   else
-    .venv/bin/gaitgen evolve "$1" --seed "$2" --out "$3"
+    # shellcheck disable=SC2086
+    .venv/bin/gaitgen evolve "$1" --seed "$2" $options --out "$3"
   fi
 }
 

@@ -9,6 +9,8 @@ silently otherwise); `Result` turns it into what replay, race, export and the ex
 
 from __future__ import annotations
 
+import dataclasses
+
 import json
 from dataclasses import dataclass
 from importlib import resources
@@ -63,9 +65,21 @@ class Result:
     def tau(self) -> float:
         return float(self.data["parameters"]["tau"])
 
-    def episode(self, seconds: float) -> EpisodeConfig:
-        """The timeline of a run of this gait: its own settle, then `seconds` (on its [sprint] tau schedule, if any)."""
-        return EpisodeConfig(episode_s=seconds, settle_s=self.settle_s).for_gait(self.gait)
+    def episode(self, seconds: float, command=None) -> EpisodeConfig:
+        """The timeline of a run of this gait: its own settle, then `seconds` (on its [sprint] tau schedule, if
+        any; a walk engine on its validation schedule, or on one `command` (vx, vy, yaw) throughout)."""
+        config = EpisodeConfig(episode_s=seconds, settle_s=self.settle_s)
+        if command is not None:
+            if self.gait.command is None:
+                raise UsageError(f"result {self.name}: gait {self.gait.name} is not a walk engine: it takes no command")
+            config = dataclasses.replace(config, commands=((0.0, *(float(v) for v in self.gait.command.check(command))),))
+        return config.for_gait(self.gait)
+
+    @property
+    def walk_command(self) -> tuple[float, float, float] | None:
+        """A walk engine's default command (its [command] default): what the checks that walk one way
+        (robustness, transfer, race) command it; None for any other gait."""
+        return None if self.gait.command is None else tuple(self.gait.command.default)
 
     def cpg(self) -> Oscillator:
         """A fresh CPG of this gait (population 1)."""

@@ -114,7 +114,7 @@ def suite(result: Result, seconds: float) -> list[Case]:
 def run_cases(result: Result, cases: list[Case], seconds: float, workers: int = 2) -> list[dict]:
     """Each case's outcome: name, group, value, direction, phase, fell, fall_time_s, distance_m, drift_m."""
     robot = result.robot
-    config, task = result.episode(seconds), result.task(robot)
+    config, task = result.episode(seconds, result.walk_command), result.task(robot)
     worlds = [case.world for case in cases]
     if result.gait.closed_loop:
         traj = simulate(robot, worlds, config, task, workers=workers,

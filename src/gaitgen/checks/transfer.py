@@ -20,7 +20,7 @@ REPORTED = ("speed_mps", "distance_m", "drift_m", "fell", "fall_time_s", "headin
 def run_pybullet(result: Result, seconds: float) -> tuple[Metrics, Trajectories]:
     """The result's gait in PyBullet over its settle and `seconds`, scored by the result's Task (one row)."""
     robot = result.robot
-    config = result.episode(seconds)
+    config = result.episode(seconds, result.walk_command)
     task = result.task(robot)
     traj = run(robot, result.controller(robot, config), config, task)
     return task.score(traj), traj

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 from typing import Any
 
@@ -27,21 +28,35 @@ def output(flag: str, suffix: str):
     return parse
 
 
+def velocity(text: str) -> tuple[float, float, float]:
+    """An argparse type: VX,VY,YAW, three finite numbers (the engine's box is checked once the result is read)."""
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if len(values) != 3 or not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError(f"must be VX,VY,YAW (three numbers: m/s, m/s, rad/s), got {text!r}")
+    return values  # type: ignore[return-value]
+
+
 def cmd_replay(args: argparse.Namespace) -> None:
     from gaitgen.playback.replay import replay, replay_commands, tick_table, video_frames, write_csv
     from gaitgen.results import read_result
 
     result = read_result(Path(args.result))
-    video, table = args.video, args.csv
+    video, table, command = args.video, args.csv, args.command
+    result.episode(1.0, command)  # a command for a gait that takes none, or outside the box: one line first
     if table is not None:  # one replay gives the metrics, the table and the video
-        metrics, traj, commands = replay_commands(result, args.seconds)
+        metrics, traj, commands = replay_commands(result, args.seconds, command)
     else:
-        metrics, traj = replay(result, args.seconds, keep_qpos=video is not None)
+        metrics, traj = replay(result, args.seconds, keep_qpos=video is not None, command=command)
     summary = {"name": result.name, "gait": result.gait.name, "seconds": args.seconds, **metrics.row(0)}
+    if command is not None:
+        summary["command"] = list(command)
     if args.trials:
         from gaitgen.playback.replay import replay_trials
 
-        summary.update(replay_trials(result, args.seconds, args.trials, args.trial_seed, args.workers))
+        summary.update(replay_trials(result, args.seconds, args.trials, args.trial_seed, args.workers, command))
     if table is not None:
         columns, data = tick_table(result, traj, commands)
         write_csv(table, columns, data)
@@ -77,6 +92,9 @@ def _add_replay(sub: argparse._SubParsersAction) -> None:
     parser = command(sub, "replay", "run a result file's gait and report (optionally a video)", cmd_replay)
     parser.add_argument("result", metavar="RESULT.json")
     parser.add_argument("--seconds", type=positive(float, "--seconds"), default=30.0, help="episode (default 30)")
+    parser.add_argument("--command", type=velocity, default=None, metavar="VX,VY,YAW",
+                        help="a walk engine: walk this one command (m/s, m/s, rad/s) throughout instead of its "
+                             "validation schedule")
     parser.add_argument("--video", metavar="PATH.mp4", type=output("--video", ".mp4"),
                         help="write a video following the robot")
     parser.add_argument("--trials", type=within(int, "--trials", 1, MAX_TRIALS), default=0, metavar="N",

@@ -60,3 +60,35 @@ def video_frames(robot: RobotModel, run: DriveRun) -> Iterator[np.ndarray]:
         t = (step + 1) * traj.timestep
         segment = run.segments[int(np.searchsorted(starts, t, side="right")) - 1]
         yield draw_text(image, [(8, 8, f"t = {t:5.2f} s\n{label(segment)}")], size=16)
+
+
+def save_velocity_plot(traj, schedule, seconds: float, path: Path, row: int = 0) -> None:
+    """A walk engine's drive: three panels over time, the schedule's command (ramps included) and the
+    measured velocity in the robot's frame over the last 1 s; a line where the robot fell."""
+    from gaitgen.drive.run import floor_track, velocity
+    from gaitgen.drive.velocity import commanded
+
+    plt = pyplot()
+    pos, yaw = floor_track(traj.torso[row], traj.start)
+    dt = traj.timestep
+    every, width = max(1, int(round(0.01 / dt))), int(round(1.0 / dt))
+    ends = np.arange(width, len(yaw), every)
+    measured = np.array([velocity(pos, yaw, i - width, i, dt) for i in ends]).reshape(-1, 3)
+    times = np.arange(0.0, seconds, 0.01)
+    wanted = commanded(schedule, times)
+    fall = (int(traj.fall_step[row]) + 1) * dt if traj.fall_step[row] >= 0 else None
+    fig, axes = plt.subplots(3, 1, figsize=(8, 7), dpi=110, sharex=True)
+    for ax, (title, k) in zip(axes, PANELS):
+        ax.plot(times, wanted[:, k], color="0.3", linestyle="--", label="commanded")
+        ax.plot(ends * dt, measured[:, k], color="tab:blue", linewidth=1.2, label="measured (last 1 s)")
+        for segment in schedule:
+            ax.axvline(segment.at, color="0.85", linewidth=0.8, zorder=0)
+        if fall is not None:
+            ax.axvline(fall, color="tab:red", linewidth=1.0)
+        ax.set_ylabel(title)
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="lower right", fontsize=8)
+    axes[-1].set_xlabel("time (s)")
+    fig.suptitle(f"walk engine over {seconds:g} s" + (f", fell at {fall:.2f} s" if fall is not None else ""), y=0.995)
+    fig.tight_layout()
+    save_png(fig, path)

@@ -90,7 +90,7 @@ def load_lane(robot: RobotModel, path: Path, seconds: float) -> Lane:
         return _motion_lane(robot, path, seconds, path.stem)
     if path.suffix == ".json":
         result = read_result(path, robot.biped.name)
-        config = result.episode(seconds)
+        config = result.episode(seconds, result.walk_command)
         return Lane(result.name, result.controller(robot, config), config.ticks(robot), config.settle_s,
                     result.task(robot))
     raise UsageError(f"lane {path}: give a result file (.json) or a keyframe motion (.motion)")

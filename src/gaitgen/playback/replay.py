@@ -17,9 +17,10 @@ from gaitgen.sim.trials import summary
 from gaitgen.storage import atomic_write
 
 
-def replay(result: Result, seconds: float, keep_qpos: bool = False) -> tuple[Metrics, Trajectories]:
-    """Metrics (and the trajectories) of the result's gait over `seconds` of episode."""
-    evaluator = Evaluator(result.robot, result.gait, result.oscillator, result.episode(seconds), workers=1)
+def replay(result: Result, seconds: float, keep_qpos: bool = False, command=None) -> tuple[Metrics, Trajectories]:
+    """Metrics (and the trajectories) of the result's gait over `seconds` of episode (a walk engine on its
+    validation schedule, or on one `command` throughout)."""
+    evaluator = Evaluator(result.robot, result.gait, result.oscillator, result.episode(seconds, command), workers=1)
     try:
         traj = evaluator.trajectories(result.genes[None], keep_qpos=keep_qpos)
         return evaluator.score(traj), traj
@@ -27,20 +28,20 @@ def replay(result: Result, seconds: float, keep_qpos: bool = False) -> tuple[Met
         evaluator.close()
 
 
-def replay_trials(result: Result, seconds: float, count: int, seed: int, workers: int = 2) -> dict:
+def replay_trials(result: Result, seconds: float, count: int, seed: int, workers: int = 2, command=None) -> dict:
     """The result from `count` perturbed starts over `seconds` (`sim.trials`: joint angles + N(0, 1e-4
     rad) drawn from (seed, k), the last with the solver's warm start kept): survived, and the median
     and minimum of speed, yaw rate and fitness."""
-    evaluator = Evaluator(result.robot, result.gait, result.oscillator, result.episode(seconds), workers=workers)
+    evaluator = Evaluator(result.robot, result.gait, result.oscillator, result.episode(seconds, command), workers=workers)
     try:
         return {**summary(evaluator.trials(result.genes, seconds, count, [seed])), "trial_seed": seed}
     finally:
         evaluator.close()
 
 
-def replay_commands(result: Result, seconds: float) -> tuple[Metrics, Trajectories, np.ndarray]:
+def replay_commands(result: Result, seconds: float, command=None) -> tuple[Metrics, Trajectories, np.ndarray]:
     """`replay` keeping every qpos, and the servo commands of the gait's joints per tick (ticks, joints)."""
-    evaluator = Evaluator(result.robot, result.gait, result.oscillator, result.episode(seconds), workers=1)
+    evaluator = Evaluator(result.robot, result.gait, result.oscillator, result.episode(seconds, command), workers=1)
     try:
         genes = result.genes[None]
         traj = evaluator.trajectories(genes, keep_qpos=True)
