@@ -7,7 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from gaitgen.drive.run import DriveRun, nominal, sliding
+from gaitgen.drive.run import DriveRun, floor_track, nominal, sliding, velocity
+from gaitgen.drive.velocity import commanded
 from gaitgen.plotting import pyplot, save_png
 from gaitgen.robots import RobotModel
 from gaitgen.sim.render import draw_text, frame_stride, frames
@@ -65,9 +66,6 @@ def video_frames(robot: RobotModel, run: DriveRun) -> Iterator[np.ndarray]:
 def save_velocity_plot(traj, schedule, seconds: float, path: Path, row: int = 0) -> None:
     """A walk engine's drive: three panels over time, the schedule's command (ramps included) and the
     measured velocity in the robot's frame over the last 1 s; a line where the robot fell."""
-    from gaitgen.drive.run import floor_track, velocity
-    from gaitgen.drive.velocity import commanded
-
     plt = pyplot()
     pos, yaw = floor_track(traj.torso[row], traj.start)
     dt = traj.timestep
