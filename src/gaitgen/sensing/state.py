@@ -14,7 +14,6 @@ import numpy as np
 
 from gaitgen.robots import RobotModel
 from gaitgen.sensing.keys import ODOMETRY_KEYS, sensor_keys
-from gaitgen.sensing.posture import heading
 from gaitgen.sensing.sensors import torso_angles
 
 FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS
@@ -88,7 +87,7 @@ class StateSensors:
         out[:, col : col + 3] = torso_angles(qpos[:, 3:7].T).T
         out[:, col + 3 : col + 6] = qvel[:, 3:6]  # a free joint's angular velocity is in the body frame
         out[:, col + 6 : col + 8] = qpos[:, 0:2]
-        out[:, col + 8] = heading(qpos[:, 3:7])
+        out[:, col + 8] = out[:, col + 2]  # the heading is the torso's yaw (AngleZ): the same formula
         return out
 
     def at_rest(self, models: list[mujoco.MjModel], state: np.ndarray) -> np.ndarray:
