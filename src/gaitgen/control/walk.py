@@ -15,13 +15,15 @@ its commands from there until the first `command()` call, which takes over from 
 
 from __future__ import annotations
 
+import bisect
+
 import numpy as np
 
 from gaitgen.control.feedback import GaitFeedback
 from gaitgen.control.shaping import CommandShaper
 from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.cpg.commanded import CommandedCPG
-from gaitgen.gaits.command import CommandBox, command_at
+from gaitgen.gaits.command import CommandBox
 from gaitgen.robots import RobotModel
 
 START_S = 0.4  # from standing to stepping: a quick fade-in, so a start reaches speed in about a second
@@ -39,7 +41,9 @@ class WalkEngine:
         self.rows = cpg.shape[0]
         self.shaper = CommandShaper(robot, joint_ids, self.rows, config.settle_s)
         self._dt = robot.biped.physics.control_period
-        self._schedule = config.commands or None
+        self._schedule = config.commands or None  # its starts and commands as a list and an array, for a bisect a tick
+        self._starts = [float(segment[0]) for segment in config.commands]
+        self._values = np.array([segment[1:] for segment in config.commands], dtype=float).reshape(-1, 3)
         self._accel = np.asarray(box.accel) * self._dt
         self._scale = np.maximum(np.abs(box.low), np.abs(box.high))
         self.wanted = np.zeros((self.rows, 3))  # what was asked for
@@ -62,7 +66,7 @@ class WalkEngine:
 
     def __call__(self, tick: int, readings: np.ndarray | None) -> np.ndarray:
         if self._schedule is not None and not self._stopping:
-            self.wanted[:] = command_at(self._schedule, np.array([tick * self._dt]))[0]
+            self.wanted[:] = self._values[max(bisect.bisect_right(self._starts, tick * self._dt) - 1, 0)]
         self.current += np.clip(self.wanted - self.current, -self._accel, self._accel)
         idle = np.all(np.abs(self.wanted) <= IDLE * self._scale, axis=1)
         self._gate = np.clip(self._gate + np.where(idle, -self._dt / STOP_S, self._dt / START_S), 0.0, 1.0)

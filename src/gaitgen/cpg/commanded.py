@@ -54,6 +54,7 @@ class CommandedCPG:
                                 a=np.zeros((population, 2, 2)), b=np.broadcast_to(cross, (population, 2, 2)),
                                 alpha=alpha, phase=np.array([0.0, np.pi]))
         self._shape = (population, joints)
+        self._command = np.full((population, 3), np.nan)  # none yet: the first set_command computes everything
         self.set_command(np.zeros((population, 3)))
 
     @property
@@ -74,7 +75,10 @@ class CommandedCPG:
     def set_command(self, command: np.ndarray) -> None:
         """The command (population, 3) the gait follows from now; the clock's tau changes at once
         (its state is continuous, so the output bends), the terms with the command."""
-        command = np.broadcast_to(np.asarray(command, dtype=float), (self._shape[0], 3)).copy()
+        command = np.broadcast_to(np.asarray(command, dtype=float), (self._shape[0], 3))
+        if np.array_equal(command, self._command):
+            return  # the usual tick once a slew is over: nothing to recompute
+        command = command.copy()
         self._command = command
         f = features(command)[:, None, :] * self._sign[None]  # (population, joints, features)
         levels = np.einsum("pkjf,pjf->pkj", self._w, f)
