@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# The walk engine over seeds no test uses: `gaitgen evolve walk` with the shipped run's options
+# (scripts/ship-results.sh: population 24, 250 generations of 16 s episodes) for each seed, then
+# its figures (benchmarks/walk_engine.py: random joystick schedules, start and stop, goto; median
+# and worst over the seeds). A killed run continues from its checkpoint.
+#   scripts/walk-seeds.sh              seeds 41 42 43 44 45
+#   scripts/walk-seeds.sh 41 42        only these
+set -euo pipefail
+cd "$(dirname "$0")/.."
+seeds=("$@")
+[ ${#seeds[@]} -gt 0 ] || seeds=(41 42 43 44 45)
+options="--population 24 --generations 250 --episode 16"
+results=()
+mkdir -p runs/walk-seeds
+for seed in "${seeds[@]}"; do
+  out=runs/walk-seeds/s$seed
+  if [ -f "$out/checkpoint" ]; then
+    # shellcheck disable=SC2086
+    .venv/bin/gaitgen evolve walk --seed "$seed" $options --out "$out" --resume --json > "$out.json"
+  else
+    # shellcheck disable=SC2086
+    .venv/bin/gaitgen evolve walk --seed "$seed" $options --out "$out" --json > "$out.json"
+  fi
+  results+=("$out/best.json")
+done
+.venv/bin/python benchmarks/walk_engine.py "${results[@]}" --json > runs/walk-seeds/figures.json
+cat runs/walk-seeds/figures.json
