@@ -41,7 +41,7 @@ class CommandBox:
     sigma: tuple[float, float, float] = (0.15, 0.15, 0.6)  # tracking fitness width per axis
     segment_s: tuple[float, float] = (2.0, 4.0)  # a training segment's length
     idle: float = 0.1  # share of training segments that command a stop
-    accel: tuple[float, float, float] = (1.0, 0.6, 4.0)  # the engine's command slew, per s
+    accel: tuple[float, float, float] = (0.5, 0.3, 2.0)  # the engine's command slew, per s
     terms: tuple[tuple[str, str, str, tuple[float, float]], ...] = ()  # (joint | "tau", part, term, range)
 
     @property
