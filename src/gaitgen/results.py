@@ -10,7 +10,6 @@ silently otherwise); `Result` turns it into what replay, race, export and the ex
 from __future__ import annotations
 
 import dataclasses
-
 import json
 from dataclasses import dataclass
 from importlib import resources

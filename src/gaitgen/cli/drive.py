@@ -40,7 +40,7 @@ def _pose(text: str) -> tuple[float, float, float]:
     except ValueError:
         pose = ()
     if len(pose) != 3 or not all(abs(v) < 1e3 for v in pose):
-        raise argparse.ArgumentTypeError(f"--goto: must be X,Y,THETA (m, m, rad relative to the start), got {text!r}")
+        raise argparse.ArgumentTypeError(f"must be X,Y,THETA (m, m, rad relative to the start), got {text!r}")
     return pose  # type: ignore[return-value]
 
 

@@ -8,12 +8,21 @@ from typing import Any
 import numpy as np
 
 from gaitgen.cli.support import emit
+from gaitgen.errors import UsageError
 
 RANDOM_SECONDS, GOTO_SECONDS = 60.0, 40.0  # the defaults of --random's schedules and of a --goto's time limit
 
 
 def drive_engine(args: argparse.Namespace) -> None:
-    from gaitgen.drive.velocity import ENGINE_RESULT, engine_of, goto, random_schedules, rms, run_schedules, segment_table
+    from gaitgen.drive.velocity import (
+        ENGINE_RESULT,
+        engine_of,
+        goto,
+        random_schedules,
+        rms,
+        run_schedules,
+        segment_table,
+    )
     from gaitgen.results import read_result
 
     result = read_result(args.engine or ENGINE_RESULT)
@@ -33,6 +42,10 @@ def drive_engine(args: argparse.Namespace) -> None:
         for segment in args.schedule:
             box.check(segment.command, f"schedule: {segment.at:g}:{','.join(f'{v:g}' for v in segment.command)}")
         seconds = args.seconds or args.schedule[-1].at + 6.0
+        late = [s for s in args.schedule if s.at >= seconds]
+        if late:
+            raise UsageError(f"schedule: the segment at {late[0].at:g} s starts after the run's end ({seconds:g} s, "
+                             "--seconds): every segment must start before it")
     traj = run_schedules(result, schedules, seconds, keep_qpos=args.video is not None)
     table = segment_table(traj, schedules, seconds)
     falls = [k for k in range(len(schedules)) if traj.fall_step[k] >= 0]

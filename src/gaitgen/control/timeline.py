@@ -11,7 +11,6 @@ import numpy as np
 from gaitgen.cpg.base import smoothstep
 from gaitgen.robots import RobotModel
 
-
 VALIDATION_S = 600.0  # a command gait's validation schedule covers this long (a longer episode holds its last command)
 
 

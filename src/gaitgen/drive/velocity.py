@@ -60,8 +60,10 @@ def read_velocities(text: str, box: CommandBox | None = None) -> tuple[VelocityS
             ramp = float(match["ramp"] or 0.0)
         except ValueError:
             raise UsageError(f"schedule: {token!r}: not numbers") from None
-        if not (np.isfinite([at, ramp, *command]).all() and 0 <= at <= MAX_SECONDS and ramp >= 0):
+        if not (np.isfinite([at, ramp]).all() and 0 <= at <= MAX_SECONDS and ramp >= 0):
             raise UsageError(f"schedule: {token!r}: time and ramp must be finite, >= 0 (time at most {MAX_SECONDS:g} s)")
+        if not np.isfinite(command).all():
+            raise UsageError(f"schedule: {token!r}: vx, vy and yaw must be finite numbers")
         if box is not None:
             box.check(command, f"schedule: {token!r}")
         segments.append(VelocitySegment(at, command, ramp))

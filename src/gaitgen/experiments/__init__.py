@@ -7,7 +7,16 @@ costs the CLI's start-up nothing.
 
 from __future__ import annotations
 
-from gaitgen.experiments import arm_sync, coupling, course, frontal_study, oscillator, oscillator_selection, seeds, sprint
+from gaitgen.experiments import (
+    arm_sync,
+    coupling,
+    course,
+    frontal_study,
+    oscillator,
+    oscillator_selection,
+    seeds,
+    sprint,
+)
 from gaitgen.experiments.base import Experiment
 
 EXPERIMENTS: tuple[Experiment, ...] = tuple(

@@ -142,8 +142,8 @@ def run(args: argparse.Namespace, out: Path) -> dict[str, Any]:
     from gaitgen.drive.run import blocks, union
     from gaitgen.drive.schedule import drive_commands
     from gaitgen.drive.velocity import engine_of
-    from gaitgen.playback.race import motion_lane, shipped_motions
     from gaitgen.playback.motion import read_motion
+    from gaitgen.playback.race import motion_lane, shipped_motions
     from gaitgen.plotting import save_png
     from gaitgen.results import read_result
     from gaitgen.sim.engine import closed_loop
@@ -176,8 +176,8 @@ def run(args: argparse.Namespace, out: Path) -> dict[str, Any]:
                      "fall_time_s": round((int(traj.fall_step[0]) + 1) * traj.timestep, 2) if fell else None})
         paths[name] = traj.torso[0, :, :2]
         if args.video is not None and runner is runners[result.name]:
-            from gaitgen.sim.render import VIDEO_FPS, frames, save_video
             from gaitgen.playback.replay import video_frames
+            from gaitgen.sim.render import VIDEO_FPS, frames, save_video
 
             qpos = video_frames(traj)
             save_video(frames(robot, qpos), args.video, VIDEO_FPS, total=len(qpos))

@@ -164,19 +164,25 @@ class _Signals:
             signal.signal(sg, handler)
 
 
-def deploy(plan: Job, url: str, timeout: float, setup: Callable[[QiLink], None] | None = None) -> dict[str, Any]:
+def deploy(plan: Job, url: str, timeout: float,
+           setup: Callable[[QiLink], Callable[[dict[str, Any] | None], None]] | None = None) -> dict[str, Any]:
     """Deploy a job (`gait_job` of a result's plan, `naoqi.schedule.schedule_job` of a drive schedule,
-    the walk service's); `setup(link)` runs after the checks, before any motion (a service to register)."""
+    the walk service's); `setup(link)` runs after the checks, before any motion (a service to register),
+    and returns a teardown, called with the summary (None if the run broke off) before the link closes."""
     link = QiLink(url, timeout)
+    teardown, summary = None, None
     try:
         check_robot(link, plan)
         if setup is not None:
-            setup(link)
+            teardown = setup(link)
         with _Signals() as signals:
-            return _run(link, plan, signals)
+            summary = _run(link, plan, signals)
+            return summary
     except RobotRefused as refused:
         raise RobotLost(f"the robot at {url} refused a call during the run: {refused}") from None
     finally:
+        if teardown is not None:
+            teardown(summary)
         link.close()
 
 

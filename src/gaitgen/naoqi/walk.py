@@ -84,7 +84,7 @@ class WalkSession:
 
     def moveIsActive(self) -> bool:  # noqa: N802
         with self.lock:
-            return bool(self.engine.walking[0] or self._goal is not None)
+            return self.active  # asked to move (from the call on, not the next tick) or still fading out
 
     def getRobotVelocity(self) -> list[float]:  # noqa: N802
         with self.lock:
@@ -129,6 +129,11 @@ class WalkSession:
         with self.lock:
             self._end_goal("ALMotion::moveTo: the robot fell")
             self.engine.command(np.zeros(3))
+
+    def end(self, why: str) -> None:
+        """A pending moveTo fails with `why` (the service ends)."""
+        with self.lock:
+            self._end_goal(why)
 
     def stop(self) -> float:
         with self.lock:

@@ -37,16 +37,22 @@ def walk_service(result: Result, url: str, timeout: float, seconds: float | None
     job = Job(f"walk-service ({result.name})", robot, ServiceLoop(session), list(sent_joints(result.gait)), ticks,
               robot.stand_ctrl.copy(), np.array([1.0, 0.0]), bool(engine.keys))
 
-    def setup(link: QiLink) -> None:
+    def setup(link: QiLink) -> Callable[[dict[str, Any] | None], None]:
         links.append(link)
         link.session.registerService(SERVICE, GaitgenWalk(session))
         if ready is not None:
             ready(SERVICE)
+        return teardown
 
-    try:
-        summary = deploy(job, url, timeout, setup)
-    finally:
-        session.fell()  # a moveTo still pending when the service ends fails instead of hanging its client
-        for callback in session.finished:
+    def teardown(summary: dict[str, Any] | None) -> None:
+        """Before the link closes: a moveTo still pending fails with why, instead of a lost connection."""
+        if summary is not None and summary["fell"]:
+            session.fell()
+        else:
+            session.end("ALMotion::moveTo: stopped (the walk service is ending)")
+        finished, session.finished = session.finished, []
+        for callback in finished:
             callback()
+
+    summary = deploy(job, url, timeout, setup)
     return {**summary, "service": SERVICE, "engine": result.name}
