@@ -46,11 +46,13 @@ def test_a_shipped_result_replays_to_its_recorded_validation(name: str, capsys) 
     assert main(["replay", name, "--seconds", f"{recorded['episode_s']:g}", "--json"]) == 0
     replayed = json.loads(capsys.readouterr().out)
     assert replayed["fell"] is recorded["fell"] is False
-    for key in ("speed_mps", "distance_m") if not result.gait.turn else ("yaw_rate_rps", "heading_change_rad"):
+    keys = ("speed_mps", "distance_m") if not result.gait.turn else ("yaw_rate_rps", "heading_change_rad")
+    keys += ("fitness",) if result.gait.command is not None else ()  # a walk engine: its tracking of the schedule
+    for key in keys:
         assert replayed[key] == pytest.approx(recorded[key], rel=REL), key
 
 
-@pytest.mark.parametrize("name", ["frontal", "frontal-feedback"])
+@pytest.mark.parametrize("name", ["frontal", "frontal-feedback", "walk"])
 def test_a_shipped_result_survives_20_perturbed_starts(name: str, capsys) -> None:
     assert main(["replay", name, "--trials", "20", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
