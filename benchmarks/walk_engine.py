@@ -7,6 +7,7 @@ several seeds): median and minimum over them where there are several.
   speed over the last 0.5 s reaches 90 % of 0.3 m/s, the torso's travel during the stop (the 1.5 s
   after the request) and its drift over the 5 s after that;
 - goto: `gaitgen drive --goto 2,1,1.57`: fell, error, time;
+- the box's edges: one command held 12 s (EDGES), the velocity measured over the last 3 s;
 - with --robustness, `gaitgen robustness RESULT` (the engine commanded its default, (0.2, 0, 0)):
   cases survived of the suite.
 
@@ -55,10 +56,27 @@ def start_stop(result_name: str) -> dict:
             "drift_after_stop_m": round(float(np.linalg.norm(at(12.5) - at(7.5))), 4)}
 
 
+EDGES = ("0.3,0,0", "0.2,0,0", "0.1,0,0", "-0.1,0,0", "0,0.15,0", "0,-0.15,0", "0,0.08,0", "0,0,1", "0,0,-1", "0,0,0.5",
+         "0.1,0.1,0", "0.1,0,0.8", "0.15,0.08,0.5")
+
+
+def edges(result_name: str) -> list[dict]:
+    """One command held 12 s each (the box's ends on each axis, some inside): measured over the last 3 s."""
+    from gaitgen.drive.velocity import read_velocities, run_schedules, segment_table
+    from gaitgen.results import read_result
+
+    result = read_result(result_name)
+    schedules = [read_velocities(f"0:{c}", result.gait.command) for c in EDGES]
+    traj = run_schedules(result, schedules, 12.0)
+    rows = segment_table(traj, schedules, 12.0, last_s=3.0)
+    return [{"command": row["command"], "measured": [row["vx"], row["vy"], row["yaw_rate"]],
+             "fell": bool(traj.fall_step[row["schedule"]] >= 0)} for row in rows]
+
+
 def figures(result: str, schedules: int, robustness: bool) -> dict:
     random = _json("drive", "--random", str(schedules), "--seconds", "60", "--engine", result)
     out = {"result": result, "random": {k: random[k] for k in ("schedules", "falls", "rms_vx", "rms_vy", "rms_yaw")},
-           "start_stop": start_stop(result)}
+           "start_stop": start_stop(result), "edges": edges(result)}
     out["goto"] = {k: v for k, v in _json("drive", "--goto", "2,1,1.57", "--engine", result).items() if k != "end_pose"}
     if robustness:
         suite = _json("robustness", result)
