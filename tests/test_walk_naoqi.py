@@ -281,3 +281,14 @@ def test_a_fall_during_a_walk_service_move_to_fails_it_with_the_fall() -> None:
             service.kill()
             service.wait()
         nao.kill()
+
+
+def test_the_docs_walk_example_walks_to_its_pose(fresh) -> None:
+    """docs/qi_walk_example.py, a plain qi script, against naoqi-sim's ALMotion: it prints the error."""
+    done = subprocess.run([sys.executable, str(ROOT / "docs" / "qi_walk_example.py"), fresh.url, "ALMotion"],
+                          capture_output=True, text=True, env=ENV, timeout=120)
+    assert done.returncode == 0, done.stderr
+    words = done.stdout.split()
+    error_m, error_rad = float(words[words.index("cm") - 1]) / 100, float(words[words.index("rad") - 1])
+    assert error_m < NEAR_M and error_rad < NEAR_RAD and "fallen: False" in done.stdout, done.stdout
+    assert not fresh.stop()["fell"]
