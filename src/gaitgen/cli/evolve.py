@@ -73,6 +73,9 @@ def cmd_evolve(args: argparse.Namespace) -> None:
     def human(s: dict[str, Any]) -> None:
         unit, rate = ("rad", f"{s['validation_yaw_rate_rps']:+.3f} rad/s") if s["turning"] else \
             ("m", f"{s['validation_speed_mps']:.3f} m/s")
+        if s.get("tracking"):  # a walk engine: its fitness is how well it tracked its command schedule
+            unit, rate = "(tracking)", "on the validation schedule"
+
         print(f"best fitness {s['best_fitness']:.3f} {unit} over {config.episode_s:g} s; validated "
               f"{s['best_validated_fitness']:.3f} {unit} over {config.validate_s:g} s "
               + (f"(fell at {s['validation_fall_time_s']:.2f} s)" if s["validation_fell"] else f"({rate}, no fall)"))

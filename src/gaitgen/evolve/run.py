@@ -170,6 +170,7 @@ def _generations(config: RunConfig, gait: Gait, genome: Genome, episode: Episode
         "validation_speed_mps": validation["speed_mps"],
         "validation_yaw_rate_rps": validation["yaw_rate_rps"],
         "turning": bool(gait.turn),
+        "tracking": gait.command is not None,
         "validation_fell": validation["fell"],
         "validation_fall_time_s": validation["fall_time_s"],
         "champion_generation": champion["generation"],
