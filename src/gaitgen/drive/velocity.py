@@ -128,8 +128,8 @@ class GoalPlanner:
     from the goal, turn to face it and walk forward (the engine's fastest direction, side-stepping
     only what is left over); near it, an omnidirectional approach that turns to the goal's heading.
     Each tick the command is GAIN x that error in the robot's frame, clipped to the box and scaled
-    onto its ellipsoid, until within ARRIVED_M and ARRIVED_RAD; then (0, 0, 0), and the engine
-    stops. The pose comes in as readings (ODOMETRY_KEYS: the simulation's torso pose; ALMotion's
+    onto its ellipsoid, until within ARRIVED_M and ARRIVED_RAD (or within CLOSE_M and CLOSE_RAD
+    without coming closer for STALL_S); then (0, 0, 0), and the engine stops. The pose comes in as readings (ODOMETRY_KEYS: the simulation's torso pose; ALMotion's
     odometry on the robot)."""
 
     rows = 1
