@@ -17,6 +17,7 @@ from pathlib import Path
 import pytest
 
 qi = pytest.importorskip("qi")
+import test_naoqi as naoqi_tests  # noqa: E402  (its naoqi-sim process helper)
 qi.logging.setLevel(qi.logging.SILENT)  # before the first Session: no "[W] qi.path.sdklayout" line
 
 ENGINE = "walk"  # the walk-engine result every test drives (a shipped name or a path)
@@ -57,34 +58,11 @@ def ready_line(proc: subprocess.Popen, stream, timeout: float = 60.0) -> str:
     return seen[-1]
 
 
-class NaoqiSim:
-    """A naoqi-sim process with a walk engine (or --engine none) and a client session on it."""
+class NaoqiSim(naoqi_tests.NaoqiSim):
+    """tests/test_naoqi.py's naoqi-sim process and session, with a walk engine (or --engine none)."""
 
     def __init__(self, engine: str) -> None:
-        self.url = f"tcp://127.0.0.1:{free_port()}"
-        self.proc = subprocess.Popen(gaitgen("naoqi-sim", "--listen", self.url, "--json", "--engine", engine),
-                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV, cwd=ROOT)
-        try:
-            assert ready_line(self.proc, self.proc.stderr).split()[1] == self.url
-            self.session = qi.Session()
-            self.session.connect(self.url)
-            self.motion = self.session.service("ALMotion")
-            self.memory = self.session.service("ALMemory")
-        except BaseException:
-            self.kill()
-            raise
-
-    def kill(self) -> None:
-        if self.proc.poll() is None:
-            self.proc.kill()
-            self.proc.wait()
-
-    def stop(self) -> dict:
-        self.session.close()
-        self.proc.send_signal(signal.SIGINT)
-        out, err = self.proc.communicate(timeout=30)
-        assert self.proc.returncode == 0, err
-        return json.loads(out)
+        super().__init__("--engine", engine)
 
 
 @pytest.fixture
