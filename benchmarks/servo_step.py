@@ -21,7 +21,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-from gaitgen.robots import DEFAULT_ROBOT, ROBOTS, RobotModel  # noqa: E402
+from gaitgen.robots import DEFAULT_ROBOT, RobotModel  # noqa: E402
+from gaitgen.robots import biped as robot_biped  # noqa: E402
 from gaitgen.robots.model import compile_robot  # noqa: E402
 
 SECONDS = 0.6
@@ -59,7 +60,7 @@ def main() -> None:
     parser.add_argument("--target", type=float, default=2.0)
     parser.add_argument("--out", default=str(Path(__file__).parents[1] / "docs" / "servo-step.png"))
     args = parser.parse_args()
-    biped = ROBOTS[DEFAULT_ROBOT]
+    biped = robot_biped(DEFAULT_ROBOT)
     new = compile_robot(biped)
     old = compile_robot(dataclasses.replace(biped, joints=tuple(dataclasses.replace(j, stall_torque=0.0) for j in biped.joints)))
     joint = biped.joint(args.joint)

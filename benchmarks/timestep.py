@@ -16,7 +16,8 @@ import time
 import mujoco
 import numpy as np
 
-from gaitgen.robots import DEFAULT_ROBOT, ROBOTS
+from gaitgen.robots import DEFAULT_ROBOT
+from gaitgen.robots import biped as robot_biped
 from gaitgen.robots.model import compile_robot
 
 STEPS_S = (0.0005, 0.001, 0.002, 0.0025, 0.005)
@@ -53,7 +54,7 @@ def run(robot, ctrl_ticks: np.ndarray) -> tuple[np.ndarray, bool, float]:
 
 
 def main() -> None:
-    biped = ROBOTS[DEFAULT_ROBOT]
+    biped = robot_biped(DEFAULT_ROBOT)
     reference_robot = compile_robot(biped, dataclasses.replace(biped.physics, timestep=0.0005, integrator="rk4"))
     march = march_targets(reference_robot, 10.0)
     reference, _, _ = run(reference_robot, march)

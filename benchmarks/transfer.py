@@ -14,7 +14,6 @@ import dataclasses
 from pathlib import Path
 
 from gaitgen.results import Result, read_result
-from gaitgen.robots import ROBOTS
 from gaitgen.robots.model import compile_robot
 from gaitgen.sim.evaluate import Evaluator
 
@@ -28,7 +27,7 @@ HEADER = ("| step (ms) | integrator | speed (m/s) | drift (m) | heading change (
 
 def replay_at(result: Result, step: float, integrator: str, seconds: float) -> dict:
     """The result's metrics (one row) with its robot compiled at `step` and `integrator`."""
-    biped = ROBOTS[result.robot.biped.name]
+    biped = result.robot.biped
     robot = compile_robot(biped, dataclasses.replace(biped.physics, timestep=step, integrator=integrator))
     evaluator = Evaluator(robot, result.gait, result.oscillator, result.episode(seconds), 1)
     try:

@@ -15,6 +15,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "gaitgen"
 # bottom to top; a module may import its own package and any package of a layer before its own
 LAYERS = [
     {"errors"},
+    {"schemas"},
     {"storage", "options", "progress"},
     {"plotting"},
     {"cpg"},
@@ -28,7 +29,7 @@ LAYERS = [
     {"evolve"},
     {"playback"},
     {"drive", "checks", "bench"},
-    {"naoqi"},
+    {"naoqi", "rcss"},
     {"report", "experiments"},
     {"cli"},
 ]

@@ -25,7 +25,7 @@ from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.cpg.base import Oscillator
 from gaitgen.errors import UsageError
 from gaitgen.gaits import Gait, Genome, offsets, parse_gait
-from gaitgen.robots import DEFAULT_ROBOT, ROBOTS, RobotModel, load
+from gaitgen.robots import DEFAULT_ROBOT, RobotModel, load, robot_names
 from gaitgen.sim.task import Task
 from gaitgen.storage import atomic_write
 
@@ -46,7 +46,7 @@ class Result:
     @property
     def robot(self) -> RobotModel:
         """The robot this result was evolved for (its file names it)."""
-        return load(self.data.get("robot", DEFAULT_ROBOT))
+        return load(recorded_robot(self.data))
 
     @property
     def oscillator(self) -> str:
@@ -119,6 +119,8 @@ def result_data(*, robot: RobotModel, gait: Gait, genome: Genome, genes: np.ndar
         "gaitgen_version": __version__,
         "versions": versions(),
         "robot": robot.biped.name,
+        **({"robot_digest": robot.biped.digest} if robot.biped.digest else {}),
+        **({"robot_file": robot.key} if robot.key and robot.key not in robot_names() else {}),
         "gait": {"name": gait.name, "toml": gait.source},
         "oscillator": genome.kind,
         **run,
@@ -182,18 +184,37 @@ def read_json(path: Path) -> dict[str, Any]:
     return data
 
 
+def recorded_robot(data: dict[str, Any]) -> str:
+    """The robot a result names: a shipped robot's name, or the path of the role map it was evolved with."""
+    return data.get("robot_file") or data.get("robot", DEFAULT_ROBOT)
+
+
+def _robot_of(path: Path, data: dict[str, Any], wanted: str | None) -> RobotModel:
+    """The result's robot, loaded; refused if it is not `wanted` (a --robot), or if its file changed since."""
+    named, key = data.get("robot", DEFAULT_ROBOT), recorded_robot(data)
+    if wanted is not None:
+        given = load(wanted)
+        if given.biped.name != named:
+            raise UsageError(f"result file {path} is for robot {named}, not {given.biped.name}")
+        robot = given
+    elif key in robot_names() or Path(key).is_file():
+        robot = load(key)
+    else:
+        raise UsageError(f"result file {path} is for robot {named!r}, which gaitgen does not know (known: "
+                         f"{', '.join(robot_names())}; give its role map with --robot PATH)")
+    digest = data.get("robot_digest")
+    if digest and digest != robot.biped.digest:
+        raise UsageError(f"result file {path} was evolved on another version of robot {named}'s file "
+                         f"(digest {digest[:12]}, this one {robot.biped.digest[:12]})")
+    return robot
+
+
 def read_result(path: Path | str, robot: str | None = None) -> Result:
     """A result file (or a shipped result's name), checked against its robot (the one it names; if
     `robot` is given, it must be that one) and its own gait, ready to run."""
     path = locate(path)
     data = read_json(path)
-    named = data.get("robot", DEFAULT_ROBOT)
-    if named not in ROBOTS:
-        raise UsageError(f"result file {path} is for robot {named!r}, which gaitgen does not know "
-                         f"(known: {', '.join(ROBOTS)})")
-    if robot is not None and named != robot:
-        raise UsageError(f"result file {path} is for robot {named}, not {robot}")
-    robot = load(named)
+    robot = _robot_of(path, data, robot)
     gait_field = data["gait"]
     if not isinstance(gait_field, dict) or "toml" not in gait_field:
         raise UsageError(f"result file {path}: field 'gait' must hold the gait's TOML text")

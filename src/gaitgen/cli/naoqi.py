@@ -91,7 +91,7 @@ def cmd_deploy(args: argparse.Namespace) -> None:
             emit(plan.summary(), args.json, print_pairs)
             return
     else:
-        plan = make_plan(robot, read_result(Path(args.result), robot.biped.name), 10.0 if args.seconds is None else args.seconds)
+        plan = make_plan(robot, read_result(Path(args.result), robot.key), 10.0 if args.seconds is None else args.seconds)
     if args.dry_run:
         if args.json:
             emit(plan.summary(), True, print_pairs)

@@ -133,6 +133,9 @@ class NetworkSpec:
         return array
 
 
+ROLE_SIDES = ("left_", "right_")  # role names' sides (`gaitgen.robots.roles`)
+
+
 def mirror_sign(joint_i: str, joint_j: str, flip: Collection[str]) -> float:
     """The sign a connection's weights take on the mirror side: -1 between a flipped and an
     unflipped joint (flipping x_i negates the terms it exchanges), +1 otherwise."""
@@ -147,12 +150,18 @@ def _scatter(forward: np.ndarray, back: np.ndarray, i: np.ndarray, j: np.ndarray
 
 
 def mirror_names(joints: Sequence[str], prefixes: tuple[str, str] = ("L", "R")) -> tuple[str, ...]:
-    """LHipPitch -> RHipPitch; a joint without the first prefix is an error (it has no mirror)."""
+    """LHipPitch -> RHipPitch (a robot's own names), left_knee -> right_knee (role names, `robots.roles`);
+    a joint with neither left prefix is an error (it has no mirror)."""
     source, target = prefixes
+    mirrored = []
     for joint in joints:
-        if not joint.startswith(source):
-            raise ValueError(f"joint {joint} does not start with {source!r}, so it has no mirror image")
-    return tuple(target + joint[len(source) :] for joint in joints)
+        if joint.startswith(ROLE_SIDES[0]):
+            mirrored.append(ROLE_SIDES[1] + joint[len(ROLE_SIDES[0]) :])
+        elif joint.startswith(source):
+            mirrored.append(target + joint[len(source) :])
+        else:
+            raise ValueError(f"joint {joint} starts with neither {source!r} nor {ROLE_SIDES[0]!r}, so it has no mirror image")
+    return tuple(mirrored)
 
 
 @dataclass(frozen=True)

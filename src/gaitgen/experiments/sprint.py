@@ -86,7 +86,7 @@ def run(args: argparse.Namespace, out_dir: Path) -> dict[str, Any]:
     dt = robot.biped.physics.control_period
     starts = [args.start] * len(results)
     if args.contrast != "none":
-        results.append(read_result(args.contrast, robot.biped.name))
+        results.append(read_result(args.contrast, robot.key))
         starts.append(args.contrast_start)
     settle_s = results[0].settle_s
     for result in results:

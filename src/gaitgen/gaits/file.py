@@ -9,103 +9,22 @@ from __future__ import annotations
 import difflib
 import math
 import tomllib
-from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from gaitgen.cpg import Connection, NetworkSpec
+from gaitgen.cpg import Connection
 from gaitgen.errors import UsageError
-from gaitgen.gaits.command import CommandBox, parse_command
+from gaitgen.gaits.command import parse_command
+from gaitgen.gaits.gait import Contact, Gait, Reflex
+from gaitgen.gaits.robot_fit import on_robot
 from gaitgen.gaits.schema import check
 from gaitgen.gaits.sprint import sprint_factors
 
 if TYPE_CHECKING:
     from gaitgen.robots import RobotModel
-
-
-@dataclass(frozen=True)
-class Contact:
-    """At each heel strike, pull the first oscillator's phase toward `phase` (a gene) by `gain` (a gene)."""
-
-    gain_range: tuple[float, float]
-    phase_range: tuple[float, float]
-
-
-@dataclass(frozen=True)
-class Reflex:
-    """Command offset of `joints` (times `signs`) = gain (a gene) x low-passed InertialSensor `signal`."""
-
-    signal: str
-    joints: tuple[str, ...]
-    signs: tuple[float, ...]
-    gain_range: tuple[float, float]
-    filter_s: float
-
-
-@dataclass(frozen=True)
-class Gait:
-    name: str
-    description: str
-    target: tuple[float, float]
-    side_joints: tuple[str, ...]
-    mirror: bool
-    mirror_phase: float
-    flip: tuple[str, ...]
-    alpha: float
-    connections: tuple[tuple[str, str], ...]
-    cross: tuple[Connection, ...]
-    tau_range: tuple[float, float]
-    coupling_range: tuple[float, float]
-    amplitude_ranges: dict[str, tuple[float, float]]
-    offset_ranges: dict[str, tuple[float, float]]
-    offset_follows: dict[str, tuple[str, float]]
-    source: str
-    heading_weight: float = 0.0  # fitness penalty per radian of heading change, m/rad ([fitness] table)
-    contact: Contact | None = None  # [feedback.contact]: heel strikes pull the CPG's phase
-    reflexes: tuple[Reflex, ...] = ()  # [[feedback.reflex]]: sensor -> command offsets
-    worlds: int = 1  # [worlds] count: each candidate is scored in the nominal world and worlds - 1 drawn ones
-    world_ranges: tuple[tuple[str, tuple[float, float]], ...] = ()  # [worlds] ranges other than the defaults
-    worlds_worst: int = 0  # [worlds] worst: fitness is the mean of a candidate's this many worst worlds (0: all)
-    unmirrored: tuple[str, ...] = ()  # side joints oscillated once, not mirrored (the Nao's one HipYawPitch motor)
-    turn: float = 0.0  # [fitness] turn: +1 left, -1 right: scored on heading change, not on travel
-    drift_weight: float = 0.0  # [fitness] drift_weight: a turning gait's penalty, rad per m travelled
-    mirror_phase_range: tuple[float, float] | None = None  # [genes] mirror_phase: the mirror's lead is a gene
-    sprint: tuple[float, ...] = ()  # [sprint]: the CPG tau's factor in each equal segment of an episode
-    command: CommandBox | None = None  # [command]: a walk engine's velocity box and command genes
-
-    @property
-    def closed_loop(self) -> bool:
-        return self.contact is not None or bool(self.reflexes)
-
-    @property
-    def joints(self) -> tuple[str, ...]:
-        """Every oscillated joint, in oscillator order (one side, its mirror, then the unmirrored)."""
-        return self.network.joints
-
-    @property
-    def paired(self) -> tuple[str, ...]:
-        """The side joints that the mirror copies to the other leg."""
-        return tuple(j for j in self.side_joints if j not in self.unmirrored)
-
-    @property
-    def network(self) -> NetworkSpec:
-        paired = self.paired
-        inner = tuple(Connection(i, j) for i, j in self.connections if i in paired and j in paired)
-        to_single = tuple(Connection(i, j) for i, j in self.connections if not (i in paired and j in paired))
-        side = NetworkSpec(paired, inner)
-        full = side.mirrored(self.flip) if self.mirror else side
-        return NetworkSpec(full.joints + self.unmirrored, full.connections + to_single + self.cross)
-
-    @property
-    def target_direction(self) -> np.ndarray:
-        direction = np.asarray(self.target, dtype=float)
-        return direction / np.linalg.norm(direction)
-
-    def to_dict(self) -> dict[str, Any]:
-        return tomllib.loads(self.source)
 
 
 def available() -> list[str]:
@@ -141,18 +60,19 @@ def shipped_text(name: str) -> str:
 def parse_gait(text: str, label: str, robot: RobotModel | None = None) -> Gait:
     """A gait from TOML text (a shipped file, a user's file, or the copy inside a best.json).
 
-    The schema first (`gaits.schema`: tables, keys, types), then what ties keys together and to
-    the robot; every mistake is one line naming the file and the key.
+    The schema first (`gaits.schema`: tables, keys, types), then what ties keys together and, if a
+    robot is given, the gait on that robot (`gaits.robot_fit`); every mistake is one line naming the
+    file and the key.
     """
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise UsageError(f"gait {label}: not valid TOML ({error})") from None
     check(data, label)
-    _check_joints(data, label, robot)
+    _check_joints(data, label)
     gait = _parse(data, text, f"gait {label}: ")
-    _validate(gait, label, robot)
-    return gait
+    _validate(gait, label)
+    return gait if robot is None else on_robot(gait, data, label, robot)
 
 
 def _range(value: list[float], field: str) -> tuple[float, float]:
@@ -162,14 +82,9 @@ def _range(value: list[float], field: str) -> tuple[float, float]:
     return low, high
 
 
-def _check_joints(data: dict[str, Any], label: str, robot: RobotModel | None) -> None:
-    """Joint names: the robot's, and every per-joint key naming a joint of network.joints."""
+def _check_joints(data: dict[str, Any], label: str) -> None:
+    """Every per-joint key names a joint of network.joints."""
     side, where = data["network"]["joints"], f"gait {label}"
-    if robot is not None:
-        for joint in side:
-            if joint not in robot.joint_names:
-                raise UsageError(f"{where}: network.joints: {joint} is not a joint of {robot.biped.name}"
-                                 f"{_nearest(joint, robot.joint_names)}")
     repeated = sorted({j for j in side if side.count(j) > 1})
     if repeated:
         raise UsageError(f"{where}: network.joints: {repeated[0]} is listed twice")
@@ -253,14 +168,7 @@ def _reflex(rule: dict[str, Any], where: str) -> Reflex:
     return Reflex(rule["signal"], joints, signs, _range(rule["gain"], f"{where}.gain"), float(rule.get("filter_s", 0.0)))
 
 
-def offset_interval(gait: Gait, joint: str) -> tuple[float, float]:
-    """The postures a joint's offset gene can give: a follower's is relative to its leader's."""
-    (low, high), (leader, factor) = gait.offset_ranges[joint], gait.offset_follows.get(joint, (joint, 0.0))
-    ends = [factor * v for v in gait.offset_ranges[leader]]
-    return low + min(ends), high + max(ends)
-
-
-def _validate(gait: Gait, label: str, robot: RobotModel | None) -> None:
+def _validate(gait: Gait, label: str) -> None:
     if not np.linalg.norm(gait.target) > 0:
         raise UsageError(f"gait {label}: target: must be a non-zero [x, y] direction")
     data = gait.to_dict()
@@ -271,28 +179,9 @@ def _validate(gait: Gait, label: str, robot: RobotModel | None) -> None:
         if value and not gait.mirror:
             raise UsageError(f"gait {label}: {key}: only means something with network.mirror = true")
     try:
-        network = gait.network
+        gait.network  # builds the mirror: a joint without one is an error here
     except ValueError as error:
         raise UsageError(f"gait {label}: network: {error}") from None
     for joint, (leader, _) in gait.offset_follows.items():
         if leader in gait.offset_follows:
             raise UsageError(f"gait {label}: genes.offset_follows.{joint}: follows {leader}, which follows another joint")
-    if robot is None:
-        return
-    unknown = [j for j in network.joints if j not in robot.joint_names]
-    if unknown:
-        raise UsageError(f"gait {label}: {unknown[0]} (the mirror of a joint in network.joints) is not a joint of "
-                         f"{robot.biped.name}")
-    for k, reflex in enumerate(gait.reflexes):
-        for joint in reflex.joints:
-            if joint not in robot.joint_names:
-                raise UsageError(f"gait {label}: feedback.reflex[{k}].joints: {joint} is not a joint of "
-                                 f"{robot.biped.name}{_nearest(joint, robot.joint_names)}")
-    limits = dict(zip(robot.joint_names, zip(robot.ctrl_low, robot.ctrl_high)))
-    for joint in sorted(gait.side_joints, key=lambda j: j in gait.offset_follows):  # a leader's own range first
-        low, high = offset_interval(gait, joint)
-        lower, upper = limits[joint]
-        if low < lower - 1e-9 or high > upper + 1e-9:
-            relative = " (with its offset_follows rule)" if joint in gait.offset_follows else ""
-            raise UsageError(f"gait {label}: genes.offset.{joint}: offsets [{low:.4g}, {high:.4g}]{relative} reach "
-                             f"outside the joint's range [{lower:.4g}, {upper:.4g}]")

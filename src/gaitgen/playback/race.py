@@ -89,7 +89,7 @@ def load_lane(robot: RobotModel, path: Path, seconds: float) -> Lane:
     if path.suffix == ".motion":
         return _motion_lane(robot, path, seconds, path.stem)
     if path.suffix == ".json":
-        result = read_result(path, robot.biped.name)
+        result = read_result(path, robot.key)
         config = result.episode(seconds, result.walk_command)
         return Lane(result.name, result.controller(robot, config), config.ticks(robot), config.settle_s,
                     result.task(robot))

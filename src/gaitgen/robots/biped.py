@@ -1,9 +1,11 @@
-"""A biped as data, and the one builder that turns such data into a MuJoCo model.
+"""A biped as data, and the builder that turns a table of links and joints into a MuJoCo model.
 
-A robot is a table of links (mass, centre of mass, inertia, collision shapes) and joints
-(parent, origin, axis, range, motor limits). `build_spec` assembles it with `mujoco.MjSpec`
-(no hand-written XML); everything the rest of gaitgen needs to know about a robot is on
-`Biped` and on the compiled `RobotModel`, so a second biped is just another table.
+Everything the rest of gaitgen needs to know about a robot is on `Biped` and on the compiled
+`RobotModel`. A robot comes one of two ways: as a table of links (mass, centre of mass, inertia,
+collision shapes) and joints (parent, origin, axis, range, motor limits) that `table_spec`
+assembles with `mujoco.MjSpec` (the Nao, from its published numbers), or as an MJCF file and a
+role map (`robots.rolemap`, `robots.mjcf`: the Booster T1 and K1). Either way its joints are
+also named by role (`robots.roles`: left_hip_pitch, ...), which is how gait files name them.
 """
 
 from __future__ import annotations
@@ -62,6 +64,7 @@ class Foot:
     sole_size: Vec3  # full length, width, thickness (m)
     sole_centre: Vec3  # centre of the sole box's *bottom face* in the foot frame
     fsr: tuple[tuple[str, float, float], ...]  # (sensor name, x, y) in the sole plane
+    sole_geom: str = ""  # an MJCF robot's own sole box (a table robot's sole is built: "<body>_sole")
 
 
 @dataclass(frozen=True)
@@ -91,6 +94,21 @@ class Biped:
     imu_pos: Vec3 = (0.0, 0.0, 0.0)
     gyro_pos: Vec3 = (0.0, 0.0, 0.0)
     physics: Physics = Physics()
+    roles: dict[str, str] = field(default_factory=dict)  # role (robots.roles) -> joint
+    mjcf: str = ""  # the MJCF file the robot is read from ("" for a table robot)
+    free_joint: str = "root"  # the root body's free joint
+    servo_joints: dict[str, ServoSettings] = field(default_factory=dict)  # joints whose servo differs
+    tau_scale: float = 1.0  # gait files' tau ranges are the Nao's; a bigger robot steps slower
+    description: str = ""
+    credit: str = ""  # whose robot file it is, under which licence
+    digest: str = ""  # sha-256 of the robot file and role map, which a result records
+
+    def resolve(self, name: str) -> str:
+        """A joint's name from a role (left_knee) or from its own name."""
+        return self.roles.get(name, name)
+
+    def servo_of(self, joint: str) -> ServoSettings:
+        return self.servo_joints.get(joint, self.servo)
 
     @property
     def actuated(self) -> tuple[Joint, ...]:
@@ -120,7 +138,7 @@ _GEOM_TYPES = {
 }
 
 
-def _leg_of(biped: Biped, link: str) -> tuple[int, int]:
+def contact_group(biped: Biped, link: str) -> tuple[int, int]:
     """Which contact group a link's shapes are in: walk up from the foot bodies' chains."""
     children = {j.child: j.parent for j in biped.joints}
     for foot, group in zip(biped.feet, (_LEFT_LEG, _RIGHT_LEG)):
@@ -144,12 +162,8 @@ def new_spec(name: str) -> mujoco.MjSpec:
     return spec
 
 
-def build_spec(biped: Biped, servo: ServoSettings | None = None) -> mujoco.MjSpec:
-    """The robot alone: links, joints, servos, sensors, a tracking camera; no floor, light or options.
-
-    A scene (`gaitgen.robots.scene`) puts one or more of these on a floor, as MuJoCo Menagerie's
-    scene files include a robot file.
-    """
+def table_spec(biped: Biped, servo: ServoSettings | None = None) -> mujoco.MjSpec:
+    """A table robot alone: links, joints, servos, sensors, a tracking camera; no floor, light or options."""
     servo = servo or biped.servo
     spec = new_spec(biped.name)
     links = {link.name: link for link in biped.links}
@@ -179,12 +193,17 @@ def build_spec(biped: Biped, servo: ServoSettings | None = None) -> mujoco.MjSpe
         )
     for joint in biped.actuated:
         add_servo(spec, joint, servo)
-    _add_sensors(spec, biped)
-    bodies[biped.root].add_camera(
-        name="track", mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM, pos=[0.9, -0.9, 0.35],
+    add_sensors(spec, biped)
+    add_camera(bodies[biped.root], 0.9, 0.35)
+    return spec
+
+
+def add_camera(root: mujoco.MjsBody, distance: float, height: float) -> None:
+    """The tracking camera the videos film from, `distance` m out front and right, `height` m up."""
+    root.add_camera(
+        name="track", mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM, pos=[distance, -distance, height],
         xyaxes=[0.7071, 0.7071, 0, -0.15, 0.15, 0.98],
     )
-    return spec
 
 
 def _add_link(parent: mujoco.MjsBody, link: Link, origin: Vec3, biped: Biped) -> mujoco.MjsBody:
@@ -193,7 +212,7 @@ def _add_link(parent: mujoco.MjsBody, link: Link, origin: Vec3, biped: Biped) ->
     body.mass = link.mass
     body.ipos = link.com
     body.fullinertia = link.inertia
-    contype, conaffinity = _leg_of(biped, link.name)
+    contype, conaffinity = contact_group(biped, link.name)
     for index, shape in enumerate(link.shapes):
         geom = body.add_geom(
             name=f"{link.name}_{index}", type=_GEOM_TYPES[shape.kind], rgba=shape.rgba,
@@ -208,19 +227,26 @@ def _add_link(parent: mujoco.MjsBody, link: Link, origin: Vec3, biped: Biped) ->
 
 
 def _add_sole(body: mujoco.MjsBody, foot: Foot, biped: Biped) -> None:
-    """The sole box, and one touch site per FSR covering that FSR's quadrant of the sole.
-
-    MuJoCo puts box-plane contacts at the sole's corners, so each sensor sums the normal
-    force of the contacts in its quadrant: together the four see the whole foot's load.
-    """
+    """The sole box, and the FSR sites (`add_fsr_sites`)."""
     length, width, thickness = foot.sole_size
     cx, cy, bottom = foot.sole_centre
-    contype, conaffinity = _leg_of(biped, foot.body)
+    contype, conaffinity = contact_group(biped, foot.body)
     body.add_geom(
         name=f"{foot.body}_sole", type=mujoco.mjtGeom.mjGEOM_BOX,
         size=[length / 2, width / 2, thickness / 2], pos=[cx, cy, bottom + thickness / 2],
         rgba=[0.3, 0.3, 0.35, 1], contype=contype, conaffinity=conaffinity, mass=0, condim=3,
     )
+    add_fsr_sites(body, foot)
+
+
+def add_fsr_sites(body: mujoco.MjsBody, foot: Foot) -> None:
+    """One touch site per FSR covering that FSR's quadrant of the sole.
+
+    MuJoCo puts box-plane contacts at the sole's corners, so each sensor sums the normal
+    force of the contacts in its quadrant: together the four see the whole foot's load.
+    """
+    length, width, _ = foot.sole_size
+    cx, cy, bottom = foot.sole_centre
     margin = 0.01
     for name, x, y in foot.fsr:
         sx, sy = np.sign(x - cx), np.sign(y - cy)
@@ -231,7 +257,8 @@ def _add_sole(body: mujoco.MjsBody, foot: Foot, biped: Biped) -> None:
         )
 
 
-def _add_sensors(spec: mujoco.MjSpec, biped: Biped) -> None:
+def add_sensors(spec: mujoco.MjSpec, biped: Biped) -> None:
+    """The IMU (at the sites "imu" and "gyro"), the FSRs and the joint angles, under gaitgen's names."""
     site = mujoco.mjtObj.mjOBJ_SITE
     spec.add_sensor(name="accelerometer", type=mujoco.mjtSensor.mjSENS_ACCELEROMETER, objtype=site, objname="imu")
     spec.add_sensor(name="gyro", type=mujoco.mjtSensor.mjSENS_GYRO, objtype=site, objname="gyro")

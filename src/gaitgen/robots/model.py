@@ -21,6 +21,7 @@ class RobotModel:
     biped: Biped
     spec: mujoco.MjSpec
     model: mujoco.MjModel
+    key: str = ""  # what `robots.load` was given (a name or a role map's path): Ray workers load it again
 
     @cached_property
     def blind_model(self) -> mujoco.MjModel:
@@ -105,12 +106,13 @@ class RobotModel:
         return float(mujoco.mj_getTotalmass(self.model) * -self.model.opt.gravity[2])
 
     def joint_ids(self, names: list[str] | tuple[str, ...]) -> np.ndarray:
-        """Actuator indices of the named joints; unknown names raise KeyError naming them."""
+        """Actuator indices of the named joints (by role or by the robot's own name); unknown names
+        raise KeyError naming them."""
         lookup = {name: i for i, name in enumerate(self.joint_names)}
-        missing = [n for n in names if n not in lookup]
+        missing = [n for n in names if self.biped.resolve(n) not in lookup]
         if missing:
             raise KeyError(f"unknown joint(s) {', '.join(missing)} for robot {self.biped.name}")
-        return np.array([lookup[n] for n in names], dtype=int)
+        return np.array([lookup[self.biped.resolve(n)] for n in names], dtype=int)
 
     def limit_targets(self, targets: np.ndarray, previous: np.ndarray) -> np.ndarray:
         """Clip set-points to the joint ranges and slew them at most max_speed per control tick.
@@ -135,7 +137,7 @@ class RobotModel:
         joint), in the same order; actuator order is unchanged.
         """
         spec = robot_scene(self.biped)
-        spec.delete(spec.joint("root"))
+        spec.delete(spec.joint(self.biped.free_joint))
         spec.body(self.biped.root).pos = [0.0, 0.0, height]
         model = spec.compile()
         data = mujoco.MjData(model)

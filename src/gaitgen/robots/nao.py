@@ -5,6 +5,7 @@ simple collision shapes chosen here."""
 from __future__ import annotations
 
 from gaitgen.robots.biped import Biped, Foot, Joint, Link, Physics, Shape
+from gaitgen.robots.roles import NAO_ROLES
 from gaitgen.robots.servo import ServoSettings
 
 _GREY = (0.8, 0.8, 0.82, 1.0)
@@ -132,4 +133,7 @@ NAO = Biped(
     imu_pos=(-0.008, 0.00606, 0.027),
     gyro_pos=(-0.008, 0.006, 0.029),
     physics=Physics(),
+    roles=NAO_ROLES,
+    description="Aldebaran Nao H25 (RoboCup edition), 21 DoF, 5.2 kg, built from its published link and joint data",
+    credit="Aldebaran's published masses, inertias, joint origins and limits (docs/design.md, \"The robot\")",
 )

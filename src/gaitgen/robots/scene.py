@@ -1,6 +1,6 @@
 """Scenes: a floor, a light and the simulation options, with one robot or several in lanes.
 
-The robot builder (`biped.build_spec`) knows nothing of the world; a scene attaches robot specs
+The robot builder (`spec.build_spec`) knows nothing of the world; a scene attaches robot specs
 to a floor, as MuJoCo Menagerie's scene files include a robot file. Every copy comes from
 `build_spec`, so a lane's robot has exactly the single robot's numbers (an MJCF text round trip
 would round them to 6 digits).
@@ -19,8 +19,9 @@ import mujoco
 import numpy as np
 
 from gaitgen.errors import UsageError
-from gaitgen.robots.biped import FLOOR_CONTACT, Biped, Physics, build_spec, new_spec
+from gaitgen.robots.biped import FLOOR_CONTACT, Biped, Physics, new_spec
 from gaitgen.robots.servo import ServoSettings
+from gaitgen.robots.spec import build_spec
 
 LANE_SPACING = 1.0  # m between lanes: far more than a fallen Nao's reach, and the contacts are filtered anyway
 SHARED_BITS = 0b11  # contact bits every lane shares (the floor's and the robot-touches-floor bit)

@@ -24,7 +24,7 @@ import numpy as np
 from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.errors import UsageError
 from gaitgen.gaits import Gait, check_kind, parse_gait
-from gaitgen.robots import ROBOTS, RobotModel, load
+from gaitgen.robots import RobotModel, load
 from gaitgen.sim.evaluate import Evaluator
 from gaitgen.sim.task import Metrics
 from gaitgen.sim.trials import SIGMA_RAD
@@ -180,11 +180,10 @@ def _first_line(error: BaseException) -> str:
 
 
 def _robot_key(robot: RobotModel) -> str:
-    """The name workers `load` the robot by: they build it from the registry, not from a pickled model."""
-    for key, biped in ROBOTS.items():
-        if biped == robot.biped:
-            return key
-    raise UsageError(f"robot {robot.biped.name} is not in gaitgen.robots.ROBOTS, so Ray workers cannot build it")
+    """The name (or role map path) workers `load` the robot by: they build it again, not from a pickled model."""
+    if not robot.key:
+        raise UsageError(f"robot {robot.biped.name} was not made by gaitgen.robots.load, so Ray workers cannot build it")
+    return robot.key
 
 
 def _import_ray():

@@ -1,0 +1,69 @@
+"""A gait on a robot: its joint names resolved (by role or the robot's own), its ranges fitted.
+
+A gait file's gene ranges are written for the Nao. On another robot, tau ranges scale by the
+robot's `tau_scale` (its role map's [gait] table: a longer leg swings slower), and a gait file may
+replace any range for one robot in a `[robot.<name>]` table (tau, amplitude, offset), as a joint
+range on the T1 differs from the Nao's. Then every joint must be the robot's and every offset
+within its joint's range; each mistake is one line.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+from typing import TYPE_CHECKING, Any
+
+from gaitgen.errors import UsageError
+from gaitgen.gaits.gait import Gait, offset_interval
+
+if TYPE_CHECKING:
+    from gaitgen.robots import RobotModel
+
+
+def on_robot(gait: Gait, data: dict[str, Any], label: str, robot: RobotModel) -> Gait:
+    """`gait` as it runs on `robot`: ranges fitted, names checked against its joints."""
+    where = f"gait {label}"
+    own = data.get("robot", {}).get(robot.biped.name, {})
+    for table in ("amplitude", "offset"):
+        for joint in own.get(table, {}):
+            if joint not in gait.side_joints:
+                raise UsageError(f"{where}: robot.{robot.biped.name}.{table}.{joint}: not a joint of network.joints"
+                                 f"{_nearest(joint, gait.side_joints)}")
+    scale = robot.biped.tau_scale
+    tau = tuple(own["tau"]) if "tau" in own else (gait.tau_range[0] * scale, gait.tau_range[1] * scale)
+    fitted = dataclasses.replace(
+        gait,
+        tau_range=(float(tau[0]), float(tau[1])),
+        amplitude_ranges={**gait.amplitude_ranges, **{j: tuple(map(float, r)) for j, r in own.get("amplitude", {}).items()}},
+        offset_ranges={**gait.offset_ranges, **{j: tuple(map(float, r)) for j, r in own.get("offset", {}).items()}},
+    )
+    _check(fitted, where, robot)
+    return fitted
+
+
+def _check(gait: Gait, where: str, robot: RobotModel) -> None:
+    names, resolve, name = robot.joint_names, robot.biped.resolve, robot.biped.name
+    for joint in gait.side_joints:
+        if resolve(joint) not in names:
+            raise UsageError(f"{where}: network.joints: {joint} is not a joint of {name}{_nearest(joint, names)}")
+    unknown = [j for j in gait.network.joints if resolve(j) not in names]
+    if unknown:
+        raise UsageError(f"{where}: {unknown[0]} (the mirror of a joint in network.joints) is not a joint of {name}")
+    for k, reflex in enumerate(gait.reflexes):
+        for joint in reflex.joints:
+            if resolve(joint) not in names:
+                raise UsageError(f"{where}: feedback.reflex[{k}].joints: {joint} is not a joint of {name}"
+                                 f"{_nearest(joint, names)}")
+    limits = dict(zip(names, zip(robot.ctrl_low, robot.ctrl_high)))
+    for joint in sorted(gait.side_joints, key=lambda j: j in gait.offset_follows):  # a leader's own range first
+        low, high = offset_interval(gait, joint)
+        lower, upper = limits[resolve(joint)]
+        if low < lower - 1e-9 or high > upper + 1e-9:
+            relative = " (with its offset_follows rule)" if joint in gait.offset_follows else ""
+            raise UsageError(f"{where}: genes.offset.{joint}: offsets [{low:.4g}, {high:.4g}]{relative} reach "
+                             f"outside the joint's range [{lower:.4g}, {upper:.4g}] on {name} (a [robot.{name}] "
+                             f"table can give it its own range)")
+
+
+def _nearest(name: str, valid) -> str:
+    return f" (did you mean {near[0]}?)" if (near := difflib.get_close_matches(name, list(valid), n=1)) else ""
