@@ -13,7 +13,15 @@ from pathlib import Path
 import pytest
 
 from gaitgen.errors import UsageError
-from gaitgen.rcss import RcssLink, RcssLost, drive, free_port, load_joint_map, place, spawn_server
+from gaitgen.rcss import (
+    RcssLink,
+    RcssLost,
+    drive,
+    free_port,
+    load_joint_map,
+    place,
+    spawn_server,
+)
 from gaitgen.rcss.sexp import SExpError, format_node, parse
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -58,7 +66,7 @@ def test_init_and_perceive_give_the_robot_files_joints_and_the_imu(link):
     for _ in range(5):
         link.sync()
         times.append(link.perceive().time)
-    steps = [b - a for a, b in zip(times, times[1:])]
+    steps = [b - a for a, b in itertools.pairwise(times)]
     assert all(s == pytest.approx(0.02, abs=0.011) for s in steps), times
     assert times[-1] - times[0] == pytest.approx(0.1, abs=0.011)
 
@@ -124,9 +132,8 @@ def test_a_refused_init_is_a_lost_connection(link, server):
 
 
 def test_a_missing_server_venv_is_a_usage_error():
-    with pytest.raises(UsageError, match="rcss-server-env.sh"):
-        with spawn_server(python="/nonexistent/.venv-rcss/bin/python"):
-            pass
+    with pytest.raises(UsageError, match="rcss-server-env.sh"), spawn_server(python="/nonexistent/.venv-rcss/bin/python"):
+        pass
 
 
 def test_sexp_parse_and_format():

@@ -7,7 +7,7 @@ import argparse
 from typing import Any
 
 from gaitgen.cli.playback import output
-from gaitgen.cli.support import command, emit
+from gaitgen.cli.support import command, emit, robot_of
 from gaitgen.errors import UsageError
 from gaitgen.options import inward, positive, within
 
@@ -62,12 +62,10 @@ def cmd_drive(args: argparse.Namespace) -> None:
 def _drive_gaits(args: argparse.Namespace) -> None:
     from gaitgen.drive.run import drive, segment_rows, shipped_speed_maps
     from gaitgen.drive.schedule import check_length, default_seconds
-    from gaitgen.robots import DEFAULT_ROBOT, load
-
     segments = args.schedule
     seconds = args.seconds if args.seconds is not None else default_seconds(segments)
     check_length(segments, seconds)
-    robot = load(DEFAULT_ROBOT)
+    robot = robot_of(args)
     wanted = list(dict.fromkeys(s.command for s in segments if s.speed is not None))
     speeds = shipped_speed_maps(robot, wanted)
     run = drive(robot, segments, seconds, speeds, keep_qpos=args.video is not None)

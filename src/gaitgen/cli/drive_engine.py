@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from gaitgen.cli.support import emit
+from gaitgen.cli.support import emit, result_of
 from gaitgen.errors import UsageError
 
 RANDOM_SECONDS, GOTO_SECONDS = 60.0, 40.0  # the defaults of --random's schedules and of a --goto's time limit
@@ -23,9 +23,8 @@ def drive_engine(args: argparse.Namespace) -> None:
         run_schedules,
         segment_table,
     )
-    from gaitgen.results import read_result
 
-    result = read_result(args.engine or ENGINE_RESULT)
+    result = result_of(args, args.engine or ENGINE_RESULT)
     engine_of(result, 1, 1.0)  # a result that is no walk engine: one line, before anything runs
     box = result.gait.command
     if args.goto is not None:

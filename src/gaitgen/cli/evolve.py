@@ -13,8 +13,11 @@ from gaitgen.options import positive, within
 
 
 def default_out(config) -> Path:
-    """runs/GAIT-OPTIMIZER-OSCILLATOR-sSEED: runs that differ in any of these never share a directory."""
-    return Path("runs") / f"{Path(config.gait).stem}-{config.optimizer}-{config.oscillator}-s{config.seed}"
+    """runs/[ROBOT-]GAIT-OPTIMIZER-OSCILLATOR-sSEED: runs that differ in any of these never share a directory."""
+    from gaitgen.robots import DEFAULT_ROBOT, biped
+
+    robot = "" if config.robot == DEFAULT_ROBOT else f"{biped(config.robot).name}-"
+    return Path("runs") / f"{robot}{Path(config.gait).stem}-{config.optimizer}-{config.oscillator}-s{config.seed}"
 
 
 class _CtrlC:
@@ -48,11 +51,13 @@ def cmd_evolve(args: argparse.Namespace) -> None:
     from gaitgen.evolve.config import RunConfig, resumed_config
     from gaitgen.evolve.run import evolve
     from gaitgen.report.progress import GenerationBar
+    from gaitgen.robots import robot_key
 
     given = {"gait": args.gait, "optimizer": args.optimizer, "oscillator": args.oscillator,
              "population": args.population, "generations": args.generations, "seed": args.seed,
              "workers": args.workers, "backend": args.backend, "address": args.address, "episode_s": args.episode,
-             "validate_s": args.validate, "worlds": args.worlds, "start_noise_rad": args.start_noise}
+             "validate_s": args.validate, "worlds": args.worlds, "start_noise_rad": args.start_noise,
+             "robot": None if args.robot is None else robot_key(args.robot)}
     if args.gait is None and not (args.resume and args.out):
         raise UsageError("gaitgen evolve: give a GAIT to start a run, or --out DIR --resume to continue one")
     config = RunConfig(**{k: v for k, v in given.items() if v is not None})

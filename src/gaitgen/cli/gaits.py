@@ -5,15 +5,13 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from gaitgen.cli.support import Parser, command, emit
+from gaitgen.cli.support import Parser, command, emit, robot_of
 from gaitgen.errors import UsageError
 
 
 def cmd_list(args: argparse.Namespace) -> None:
     from gaitgen.gaits import Genome, available, load_gait
-    from gaitgen.robots import DEFAULT_ROBOT, load
-
-    robot = load(DEFAULT_ROBOT)
+    robot = robot_of(args)
     rows = []
     for name in available():
         gait = load_gait(name, robot)
@@ -37,9 +35,7 @@ def cmd_show(args: argparse.Namespace) -> None:
 
 def cmd_check(args: argparse.Namespace) -> None:
     from gaitgen.gaits import OSCILLATORS, Genome, load_gait
-    from gaitgen.robots import DEFAULT_ROBOT, load
-
-    gait = load_gait(args.file, load(DEFAULT_ROBOT))
+    gait = load_gait(args.file, robot_of(args))
     genes, unsupported = {}, {}
     for kind in OSCILLATORS:  # each model builds, or says why it cannot
         try:

@@ -7,21 +7,15 @@ import os
 from pathlib import Path
 from typing import Any
 
-from gaitgen.cli.support import command, emit, print_pairs
+from gaitgen.cli.support import command, emit, print_pairs, robot_of
 from gaitgen.errors import UsageError
 from gaitgen.options import positive, within
-
-
-def _robot():
-    from gaitgen.robots import DEFAULT_ROBOT, load
-
-    return load(DEFAULT_ROBOT)
 
 
 def cmd_model(args: argparse.Namespace) -> None:
     import mujoco
 
-    robot = _robot()
+    robot = robot_of(args)
     if args.export:
         from gaitgen.storage import atomic_write, writable
 
@@ -40,6 +34,10 @@ def cmd_model(args: argparse.Namespace) -> None:
         "control_period_s": robot.biped.physics.control_period,
         "integrator": mujoco.mjtIntegrator(robot.model.opt.integrator).name.removeprefix("mjINT_").lower(),
         "slaved": dict(robot.biped.slaved),
+        "description": robot.biped.description,
+        "credit": robot.biped.credit,
+        "file": robot.biped.mjcf or None,
+        "roles": dict(robot.biped.roles),
         "joints": joints,
     }
     if args.export:
@@ -48,10 +46,16 @@ def cmd_model(args: argparse.Namespace) -> None:
     def human(s: dict[str, Any]) -> None:
         print(f"{s['robot']}: {s['dof']} DoF, {s['mass_kg']:.3f} kg, {s['bodies']} links, "
               f"step {s['timestep_s'] * 1e3:g} ms ({s['integrator']}), control every {s['control_period_s'] * 1e3:g} ms")
-        print(f"{'joint':<16}{'range (rad)':>20}{'max torque (N m)':>18}{'servo limit (N m)':>19}{'max speed (rad/s)':>19}")
+        print(s["description"] + (f"; {s['credit']}" if s["credit"] else ""))
+        if s["file"]:
+            print(f"read from {s['file']}")
+        role = {joint: name for name, joint in s["roles"].items()}
+        width = max(len(j["name"]) for j in s["joints"]) + 2
+        print(f"{'joint':<{width}}{'role':<21}{'range (rad)':>18}{'max torque (N m)':>18}{'servo limit (N m)':>19}"
+              f"{'max speed (rad/s)':>19}")
         for j in s["joints"]:
-            print(f"{j['name']:<16}{j['lower_rad']:>+9.4f} .. {j['upper_rad']:<+8.4f}{j['max_torque_nm']:>16.3f}"
-                  f"{j['servo_force_limit_nm']:>19.3f}{j['max_speed_rad_s']:>19.3f}")
+            print(f"{j['name']:<{width}}{role.get(j['name'], ''):<21}{j['lower_rad']:>+8.4f} .. {j['upper_rad']:<+8.4f}"
+                  f"{j['max_torque_nm']:>16.3f}{j['servo_force_limit_nm']:>19.3f}{j['max_speed_rad_s']:>19.3f}")
         for follower, leader in s["slaved"].items():
             print(f"{follower} is slaved to {leader}")
         if "exported" in s:
@@ -68,7 +72,7 @@ def _add_model(sub: argparse._SubParsersAction) -> None:
 def cmd_stand(args: argparse.Namespace) -> None:
     from gaitgen.playback.stand import stand
 
-    report = stand(_robot(), args.seconds).to_dict()
+    report = stand(robot_of(args), args.seconds).to_dict()
     emit(report, args.json, print_pairs)
 
 
@@ -82,7 +86,7 @@ def cmd_view(args: argparse.Namespace) -> None:
         raise UsageError("no display found (DISPLAY is unset): use `gaitgen snapshot` or `gaitgen replay --video` instead")
     import mujoco.viewer
 
-    robot = _robot()
+    robot = robot_of(args)
     mujoco.viewer.launch(robot.model, robot.new_data())
 
 
@@ -97,7 +101,7 @@ def cmd_snapshot(args: argparse.Namespace) -> None:
     path = writable(Path(args.out))
     if path.suffix.lower() != ".png":
         raise UsageError(f"--out must end in .png, got {args.out}")
-    robot = _robot()
+    robot = robot_of(args)
     save_image(next(iter(frames(robot, [robot.stand_qpos], args.width, args.height))), path)
     print(f"wrote {path}")
 
@@ -115,9 +119,9 @@ def cmd_bench(args: argparse.Namespace) -> None:
     from gaitgen import bench
 
     if args.physics:
-        summary = bench.physics(_robot())
+        summary = bench.physics(robot_of(args))
     else:
-        summary = bench.engine(_robot())
+        summary = bench.engine(robot_of(args))
     emit(summary, args.json, print_pairs)
 
 

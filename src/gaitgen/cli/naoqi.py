@@ -10,7 +10,7 @@ from typing import Any
 
 from gaitgen.cli.drive import _schedule
 from gaitgen.cli.playback import output
-from gaitgen.cli.support import command, emit, print_pairs
+from gaitgen.cli.support import command, emit, nao_only, print_pairs
 from gaitgen.errors import UsageError
 from gaitgen.options import positive
 
@@ -29,11 +29,10 @@ def cmd_naoqi_sim(args: argparse.Namespace) -> None:
     _need_qi()
     from gaitgen.naoqi.qilog import stdout_to_stderr
     from gaitgen.naoqi.services import serve
-    from gaitgen.robots import DEFAULT_ROBOT, load
-
+    robot = nao_only(args, "naoqi-sim")
     stdout_to_stderr()  # libqi's log lines: stderr
     ready = sys.stderr if args.json else sys.stdout  # --json: the summary is stdout's only line
-    summary = serve(load(DEFAULT_ROBOT), args.listen, args.seconds, lambda url: print(f"READY {url}", file=ready, flush=True),
+    summary = serve(robot, args.listen, args.seconds, lambda url: print(f"READY {url}", file=ready, flush=True),
                     tuple(args.hide_key), args.video, _engine(args.engine))
 
     def human(s: dict[str, Any]) -> None:
@@ -80,9 +79,8 @@ def _add_naoqi_sim(sub: argparse._SubParsersAction) -> None:
 def cmd_deploy(args: argparse.Namespace) -> None:
     from gaitgen.naoqi.plan import make_plan, print_plan
     from gaitgen.results import read_result
-    from gaitgen.robots import DEFAULT_ROBOT, load
 
-    robot = load(DEFAULT_ROBOT)
+    robot = nao_only(args, "deploy")
     if (args.result is None) == (args.schedule is None):
         raise UsageError("deploy needs either RESULT.json or --schedule SCHEDULE (not both)")
     if args.schedule is not None:

@@ -7,7 +7,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from gaitgen.cli.support import command, emit
+from gaitgen.cli.support import command, emit, result_of, robot_of
 from gaitgen.errors import UsageError
 from gaitgen.options import positive, within
 
@@ -41,9 +41,8 @@ def velocity(text: str) -> tuple[float, float, float]:
 
 def cmd_replay(args: argparse.Namespace) -> None:
     from gaitgen.playback.replay import replay, replay_commands, tick_table, video_frames, write_csv
-    from gaitgen.results import read_result
 
-    result = read_result(Path(args.result))
+    result = result_of(args, Path(args.result))
     video, table, command = args.video, args.csv, args.command
     result.episode(1.0, command)  # a command for a gait that takes none, or outside the box: one line first
     if table is not None:  # one replay gives the metrics, the table and the video
@@ -113,12 +112,11 @@ def _add_replay(sub: argparse._SubParsersAction) -> None:
 def cmd_race(args: argparse.Namespace) -> None:
     from gaitgen.playback.race import load_lane, race, unique_names
     from gaitgen.playback.race_media import save_plot, video_frames
-    from gaitgen.robots import DEFAULT_ROBOT, load
     from gaitgen.robots.scene import LANE_SPACING
     from gaitgen.sim.render import VIDEO_FPS, save_video
 
     video, plot = args.video, args.plot
-    robot = load(DEFAULT_ROBOT)
+    robot = robot_of(args)
     lanes = unique_names([load_lane(robot, Path(p), args.seconds) for p in args.lanes])
     result = race(robot, lanes, args.seconds, keep_frames=video is not None)
     summary: dict[str, Any] = {"lanes": result.rows(), "seconds": args.seconds}
@@ -161,13 +159,12 @@ def _add_race(sub: argparse._SubParsersAction) -> None:
 
 def cmd_export(args: argparse.Namespace) -> None:
     from gaitgen.playback.export import checked_export
-    from gaitgen.results import read_result
     from gaitgen.storage import atomic_write, writable
 
     path = writable(Path(args.motion))
     if path.suffix != ".motion":
         raise UsageError(f"--motion must end in .motion (Webots reads that), got {args.motion}")
-    result = read_result(Path(args.result))
+    result = result_of(args, Path(args.result))
     export = checked_export(result.robot, result, args.seconds, args.step_ms / 1000)  # refused if it falls
     atomic_write(path, export.text.encode())  # the text the check played
     check = export.check.row(0)

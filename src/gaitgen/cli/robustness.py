@@ -7,7 +7,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from gaitgen.cli.support import command, emit
+from gaitgen.cli.support import command, emit, result_of
 from gaitgen.errors import UsageError
 from gaitgen.options import positive
 
@@ -15,10 +15,9 @@ from gaitgen.options import positive
 def cmd_robustness(args: argparse.Namespace) -> None:
     from gaitgen.checks.robustness import polar_plot, robustness, write_csv
     from gaitgen.evolve.files import run_lock
-    from gaitgen.results import read_result
     from gaitgen.storage import atomic_write, writable
 
-    result = read_result(Path(args.result))  # a bad file is refused before anything runs
+    result = result_of(args, Path(args.result))  # a bad file is refused before anything runs
     out = Path(args.out) if args.out else Path("runs") / "robustness" / result.name
     if out.exists() and not out.is_dir():
         raise UsageError(f"--out {out} exists and is not a directory")

@@ -65,4 +65,31 @@ def command(sub: argparse._SubParsersAction, name: str, help: str, func: Callabl
     parser.set_defaults(func=func)
     if json_help is not None:
         parser.add_argument("--json", action="store_true", help=json_help)
+    parser.add_argument("--robot", metavar="NAME|PATH",
+                        help="the robot: nao-h25 (the default), t1, k1, or a robot.toml role map (or an MJCF file with "
+                             "one beside it); a command given a result runs the result's robot and refuses another")
     return parser
+
+
+def robot_of(args: argparse.Namespace):
+    """The robot `--robot` names (the Nao if none), loaded; an unknown name or a bad role map is one line."""
+    from gaitgen.robots import DEFAULT_ROBOT, load
+
+    return load(getattr(args, "robot", None) or DEFAULT_ROBOT)
+
+
+def nao_only(args: argparse.Namespace, command: str):
+    """The Nao, for the commands that speak NAOqi (the Nao's own middleware); another --robot is refused."""
+    from gaitgen.robots import DEFAULT_ROBOT
+
+    robot = robot_of(args)
+    if robot.biped.name != DEFAULT_ROBOT:
+        raise UsageError(f"gaitgen {command} runs the Nao only (NAOqi is the Nao's), not {robot.biped.name}")
+    return robot
+
+
+def result_of(args: argparse.Namespace, path):
+    """A result file read with `--robot` as the robot it must be for (if given)."""
+    from gaitgen.results import read_result
+
+    return read_result(path, getattr(args, "robot", None))

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from gaitgen.cli.support import command, emit
+from gaitgen.cli.support import command, emit, result_of
 from gaitgen.errors import UsageError
 from gaitgen.options import positive
 
@@ -14,9 +14,8 @@ ENGINES = ("pybullet",)
 
 
 def cmd_transfer(args: argparse.Namespace) -> None:
-    from gaitgen.results import read_result
 
-    result = read_result(Path(args.result))  # a bad file is refused before any engine starts
+    result = result_of(args, Path(args.result))  # a bad file is refused before any engine starts
     try:
         from gaitgen.checks.transfer import transfer
     except ImportError as error:

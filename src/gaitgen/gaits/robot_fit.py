@@ -1,10 +1,12 @@
 """A gait on a robot: its joint names resolved (by role or the robot's own), its ranges fitted.
 
-A gait file's gene ranges are written for the Nao. On another robot, tau ranges scale by the
-robot's `tau_scale` (its role map's [gait] table: a longer leg swings slower), and a gait file may
-replace any range for one robot in a `[robot.<name>]` table (tau, amplitude, offset), as a joint
-range on the T1 differs from the Nao's. Then every joint must be the robot's and every offset
-within its joint's range; each mistake is one line.
+A gait file's gene ranges are written for the reference robot, the Nao. On another robot:
+- tau ranges scale by the robot's `tau_scale` (its role map's [gait] table: a longer leg swings slower);
+- offset ranges are cut to what the robot's joints reach (the T1's ankle pitch stops at -0.87 rad,
+  the Nao's at -1.19), a follower's (offset_follows) so that with its leader's it stays inside;
+- a gait file may give any range for one robot in a `[robot.<name>]` table (tau, amplitude, offset).
+Then every joint must be the robot's and every offset within its joint's range (on the Nao a
+range outside is the file's mistake); each mistake is one line.
 """
 
 from __future__ import annotations
@@ -37,8 +39,28 @@ def on_robot(gait: Gait, data: dict[str, Any], label: str, robot: RobotModel) ->
         amplitude_ranges={**gait.amplitude_ranges, **{j: tuple(map(float, r)) for j, r in own.get("amplitude", {}).items()}},
         offset_ranges={**gait.offset_ranges, **{j: tuple(map(float, r)) for j, r in own.get("offset", {}).items()}},
     )
+    if robot.biped.mjcf:  # not the reference robot: offsets cut to its joints' reach
+        fitted = dataclasses.replace(fitted, offset_ranges=_reachable(fitted, robot, set(own.get("offset", {})), where))
     _check(fitted, where, robot)
     return fitted
+
+
+def _reachable(gait: Gait, robot: RobotModel, given: set[str], where: str) -> dict[str, tuple[float, float]]:
+    """Each offset range cut so that the offset (with its leader's, for a follower) stays in the joint's range."""
+    limits = dict(zip(robot.joint_names, zip(robot.ctrl_low, robot.ctrl_high)))
+    ranges = dict(gait.offset_ranges)
+    for joint in sorted(gait.side_joints, key=lambda j: j in gait.offset_follows):  # leaders first
+        if joint in given:
+            continue
+        lower, upper = limits[robot.biped.resolve(joint)]
+        leader, factor = gait.offset_follows.get(joint, (joint, 0.0))
+        ends = [factor * v for v in ranges[leader]] if leader != joint else [0.0]
+        low, high = max(ranges[joint][0], lower - min(ends)), min(ranges[joint][1], upper - max(ends))
+        if not low < high:
+            raise UsageError(f"{where}: genes.offset.{joint}: no offset in its range reaches into the joint's range "
+                             f"[{lower:.4g}, {upper:.4g}] on {robot.biped.name} (give one in [robot.{robot.biped.name}])")
+        ranges[joint] = (float(low), float(high))
+    return ranges
 
 
 def _check(gait: Gait, where: str, robot: RobotModel) -> None:

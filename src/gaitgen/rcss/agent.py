@@ -77,6 +77,10 @@ def drive(
         raise UsageError(f"fall_fraction {fall_fraction!r}: between 0 and 1 (of the start height)")
     cycles = max(1, round(seconds / CYCLE_S))
     perception = link.perceive()
+    joint_map = link.joint_map
+    assert joint_map is not None  # perceive() raised otherwise
+    for joint in [*kp, *kd]:
+        joint_map.actuator(joint)  # an unknown name is a UsageError naming the robot's joints
     start = _torso(perception)
     t0, fall_height = perception.time, fall_fraction * start[2]
     times, track = [0.0], [start]

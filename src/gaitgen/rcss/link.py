@@ -27,6 +27,7 @@ import socket
 from collections.abc import Mapping
 from pathlib import Path
 from types import TracebackType
+from typing import Self
 
 from gaitgen.errors import UsageError
 from gaitgen.rcss.joints import JointMap, load_joint_map
@@ -145,7 +146,7 @@ class RcssLink:
                 pass
             sock.close()
 
-    def __enter__(self) -> RcssLink:
+    def __enter__(self) -> Self:
         return self
 
     def __exit__(self, kind: type[BaseException] | None, error: BaseException | None, tb: TracebackType | None) -> None:

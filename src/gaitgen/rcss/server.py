@@ -6,8 +6,8 @@ The server (`python -m rcsssmj`, the `rcssservermj` script) pins mujoco==3.5.0, 
     python -m rcsssmj --host 127.0.0.1 --aport P --mport M --sync --no-realtime --no-render
 
 --sync: each cycle waits for every agent's answer (deterministic, no lost commands); --no-realtime:
-as fast as the agents answer (the T1 alone runs about 700 cycles a second here); --no-render: no
-viewer window. It listens on two ports, agents (default 60000) and monitors (default 60001), so
+as fast as the agents answer (one T1 driven by `agent.drive`: about 390 cycles, 7.8 simulated
+seconds, per second); --no-render: no viewer window. It listens on two ports, agents (default 60000) and monitors (default 60001), so
 both are picked free. It writes console.log into its working directory: a temporary one (or
 `log_dir`), with its stdout and stderr in server.log there. It has no SIGTERM handler, so
 terminate() ends it at once (SIGINT is its graceful stop); kill() follows if it does not.

@@ -51,7 +51,7 @@ def parse(text: str) -> list[Node]:
     return top
 
 
-def atom(value: str | int | float) -> str:
+def atom(value: str | float) -> str:
     """One atom: a number in a form the server's float()/int() reads back exactly, or a checked word."""
     if isinstance(value, bool):
         raise UsageError(f"not a number or a word: {value!r}")
@@ -71,7 +71,7 @@ def check_atom(word: str) -> str:
     return word
 
 
-def format_node(*items: str | int | float) -> str:
+def format_node(*items: str | float) -> str:
     """`(a b c)` from atoms (numbers are formatted by `atom`)."""
     return "(" + " ".join(atom(item) for item in items) + ")"
 

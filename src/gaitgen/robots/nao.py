@@ -134,6 +134,6 @@ NAO = Biped(
     gyro_pos=(-0.008, 0.006, 0.029),
     physics=Physics(),
     roles=NAO_ROLES,
-    description="Aldebaran Nao H25 (RoboCup edition), 21 DoF, 5.2 kg, built from its published link and joint data",
+    description="Aldebaran Nao H25 (RoboCup edition), 21 DoF, built from its published link and joint data",
     credit="Aldebaran's published masses, inertias, joint origins and limits (docs/design.md, \"The robot\")",
 )
