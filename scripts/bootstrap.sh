@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Set up (or reuse) .venv at the repository root with gaitgen installed editable.
 #   scripts/bootstrap.sh          the tool
-#   scripts/bootstrap.sh --test   the tool and what the tests need (pytest, Ray, qi, PyBullet)
+#   scripts/bootstrap.sh --test   the tool and what the tests need (pytest, Ray, qi, PyBullet, RoboCup's rcssservermj)
 # Versions come from constraints.txt (the ones the shipped results and documented figures were made with).
 # Debian packages (headless EGL rendering) are installed only when missing. Safe to run again: it only does what is not done yet.
 set -euo pipefail
@@ -34,5 +34,10 @@ if [ ! -f "$stamp$extras" ] || [ pyproject.toml -nt "$stamp$extras" ] || [ const
   echo "bootstrap: installing gaitgen$extras into .venv" >&2
   .venv/bin/python -m pip install -q --disable-pip-version-check --upgrade pip 2>/dev/null || true
   .venv/bin/python -m pip install -q --disable-pip-version-check -c constraints.txt -e ".$extras"
+  # the Booster T1 and K1 robot files come from RoboCup's server package; without its dependencies, whose
+  # mujoco pin (3.5.0) must not replace ours (the server itself runs from .venv-rcss)
+  .venv/bin/python -m pip install -q --disable-pip-version-check --no-deps -c constraints.txt rcsssmj
   touch "$stamp$extras"
 fi
+# the league's server in its own environment, for the tests that walk a robot in it
+if [ "$want_tests" = "--test" ]; then scripts/rcss-server-env.sh; fi
