@@ -1,24 +1,28 @@
 #!/usr/bin/env bash
 # Regenerate the evolved results shipped in src/gaitgen/gaits/results/ (what `gaitgen replay NAME`,
 # `race NAME`, `transfer NAME`, `robustness NAME` and `deploy NAME` run without evolving first):
-# one `gaitgen evolve GAIT --seed 21` with the defaults per shipped gait (the walk engine's gait, `walk`, with
+# one `gaitgen evolve GAIT --seed 21` with the defaults per shipped gait (ROBOT:GAIT: on that robot, shipped as
+# ROBOT-GAIT; the Booster T1's frontal is t1:frontal) (the walk engine's gait, `walk`, with
 # the options of RUN_OPTIONS below: a population of 24, 250 generations of 16 s episodes). Same seed and the versions of
 # constraints.txt, same best.json, so the files are reproduced exactly; a killed run continues where it
 # stopped. A result ships only if it also walks 300 s and survives 20 perturbed starts
 # (`gaitgen replay --seconds 300`, `gaitgen replay --trials 20`); the checks are written beside the run.
 #   scripts/ship-results.sh                 every shipped gait
-#   scripts/ship-results.sh frontal ...     only these
+#   scripts/ship-results.sh frontal ...     only these (t1:frontal: the T1's)
 #   scripts/ship-results.sh --test-walk     the tests' walk, tests/data/frontal-walk.json
 #                                           (`gaitgen evolve frontal` with every default, seed 0)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seed=${SEED:-21}
 gaits=("$@")
-[ ${#gaits[@]} -gt 0 ] || gaits=(frontal lateral-left lateral-right turn-left turn-right frontal-feedback frontal-robust frontal-sprint walk)
+[ ${#gaits[@]} -gt 0 ] || gaits=(frontal lateral-left lateral-right turn-left turn-right frontal-feedback frontal-robust frontal-sprint walk t1:frontal)
 declare -A RUN_OPTIONS=([walk]="--population 24 --generations 250 --episode 16")
 
-evolve() {  # evolve GAIT SEED OUT: a fresh run, or the rest of a killed one
+evolve() {  # evolve [ROBOT:]GAIT SEED OUT: a fresh run, or the rest of a killed one
   local options=${RUN_OPTIONS[$1]:-}
+  local gait=$1
+  if [[ $gait == *:* ]]; then options="$options --robot ${gait%%:*}"; gait=${gait#*:}; fi
+  set -- "$gait" "$2" "$3"
   if [ -f "$3/checkpoint" ]; then
     # shellcheck disable=SC2086
     .venv/bin/gaitgen evolve "$1" --seed "$2" $options --out "$3" --resume
@@ -49,8 +53,9 @@ if [ "${gaits[0]}" = "--test-walk" ]; then
   exit 0
 fi
 for gait in "${gaits[@]}"; do
-  out=runs/ship/$gait-s$seed
+  name=${gait/:/-}  # t1:frontal (the Booster T1's frontal) ships as t1-frontal
+  out=runs/ship/$name-s$seed
   evolve "$gait" "$seed" "$out"
   check "$out"
-  cp "$out/best.json" "src/gaitgen/gaits/results/$gait.json"
+  cp "$out/best.json" "src/gaitgen/gaits/results/$name.json"
 done

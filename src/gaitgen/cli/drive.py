@@ -62,10 +62,15 @@ def cmd_drive(args: argparse.Namespace) -> None:
 def _drive_gaits(args: argparse.Namespace) -> None:
     from gaitgen.drive.run import drive, segment_rows, shipped_speed_maps
     from gaitgen.drive.schedule import check_length, default_seconds
+    from gaitgen.robots import DEFAULT_ROBOT
+
     segments = args.schedule
     seconds = args.seconds if args.seconds is not None else default_seconds(segments)
     check_length(segments, seconds)
     robot = robot_of(args)
+    if robot.biped.name != DEFAULT_ROBOT:
+        raise UsageError(f"drive: a schedule of gait names drives the Nao's shipped gaits; on {robot.biped.name} drive "
+                         f"a walk engine with velocities ('T:VX,VY,YAW ...' --engine RESULT)")
     wanted = list(dict.fromkeys(s.command for s in segments if s.speed is not None))
     speeds = shipped_speed_maps(robot, wanted)
     run = drive(robot, segments, seconds, speeds, keep_qpos=args.video is not None)

@@ -16,6 +16,9 @@ ENGINES = ("pybullet",)
 def cmd_transfer(args: argparse.Namespace) -> None:
 
     result = result_of(args, Path(args.result))  # a bad file is refused before any engine starts
+    if result.robot.biped.mjcf:
+        raise UsageError(f"transfer: PyBullet is built from a robot's link table (the Nao's); {result.robot.biped.name} "
+                         f"is an MJCF file (its second engine is the league's server: gaitgen rcss-agent)")
     try:
         from gaitgen.checks.transfer import transfer
     except ImportError as error:

@@ -81,6 +81,10 @@ def run_all(args: argparse.Namespace, root: Path, gait: str, model: str, populat
                      generations=args.generations, episode_s=args.episode, validate_s=args.validate)
     if args.workers is not None:
         base = dataclasses.replace(base, workers=args.workers)
+    if getattr(args, "robot", None):
+        from gaitgen.robots import robot_key
+
+        base = dataclasses.replace(base, robot=robot_key(args.robot))
     summaries = []
     for k in range(args.runs):
         out = root / f"run{k}"

@@ -93,6 +93,16 @@ def mjcf_spec(biped: Biped, servo: ServoSettings | None = None) -> mujoco.MjSpec
     for foot in biped.feet:
         add_fsr_sites(spec.body(foot.body), foot)
     add_sensors(spec, biped)
-    height = float(spec.body(biped.root).pos[2])
-    add_camera(root, 1.35 * height, 0.52 * height)
+    height = _height(spec)
+    add_camera(root, 1.6 * height, 0.45 * height)  # the Nao's view: 0.9 m out, 0.35 m up, for 0.57 m
     return spec
+
+
+def _height(spec: mujoco.MjSpec) -> float:
+    """The robot's height at its zero pose, from its colliding geoms' bounding spheres."""
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    solid = (model.geom_contype != 0) | (model.geom_conaffinity != 0)
+    z, r = data.geom_xpos[solid, 2], model.geom_rbound[solid]
+    return float((z + r).max() - (z - r).min())

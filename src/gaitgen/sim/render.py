@@ -24,11 +24,15 @@ def frame_stride(timestep: float, fps: int = VIDEO_FPS) -> int:
     return max(1, int(round(1.0 / (fps * timestep))))
 
 
+NAO_EXTENT = 0.66  # m, the Nao's model extent, which the camera's 1.1 m distance frames
+
+
 def _camera(robot: RobotModel, distance: float = 1.1) -> mujoco.MjvCamera:
+    """A camera that follows the torso, as far out as frames the robot (a T1 is twice the Nao's size)."""
     camera = mujoco.MjvCamera()
     camera.type = mujoco.mjtCamera.mjCAMERA_TRACKING
     camera.trackbodyid = robot.torso_body
-    camera.distance = distance
+    camera.distance = distance * max(1.0, robot.model.stat.extent / NAO_EXTENT)
     camera.azimuth = 135.0
     camera.elevation = -15.0
     return camera
