@@ -53,6 +53,9 @@ def test_a_league_robot_is_its_file_with_gaitgens_servo_and_sensors(name: str, d
     for joint in range(1, original.njnt):  # ranges and armature of the file kept
         mine = robot.model.joint(original.joint(joint).name)
         assert np.array_equal(mine.range, original.jnt_range[joint]) and mine.armature == original.dof_armature[joint + 5]
+    knee = robot.model.actuator("Left_Knee_Pitch")  # the league's motor: kp (q* - q) - kd q', clipped as one
+    assert knee.biasprm[2] == -robot.biped.servo.damping and knee.forcerange[1] == robot.biped.joint("Left_Knee_Pitch").max_torque
+    assert robot.model.joint("Left_Knee_Pitch").damping == original.joint("Left_Knee_Pitch").damping
     for sensor in ("accelerometer", "gyro", "LFsrFL", "RFsrRR", f"q_{robot.joint_names[0]}"):
         robot.model.sensor(sensor)
     assert robot.biped.resolve("left_knee") == "Left_Knee_Pitch"

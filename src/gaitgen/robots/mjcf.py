@@ -1,8 +1,9 @@
 """A robot read from an MJCF file: the file as it is, with gaitgen's servos, sensors and contact filter.
 
 What changes in the file, and only this: its actuators are replaced by gaitgen's position servo
-(one a joint, `robots.servo`, with the role map's gains; the servo's damping becomes the joint's
-damping, as on the Nao); each foot gets four FSR touch sites on its sole, the torso an IMU site,
+(one a joint, `robots.servo`, with the role map's gains: by default RoboCup 3D's PD motor, clipped
+as one to the joint's actuatorfrcrange; or the Nao's servo, whose damping becomes the joint's);
+each foot gets four FSR touch sites on its sole, the torso an IMU site,
 the model gaitgen's sensors (under the names `robots.biped.add_sensors` gives every robot) and a
 tracking camera; the collision geoms get gaitgen's contact filter (the robot touches the floor,
 and one leg's shin and foot the other's, as the Nao's do), so robots in race lanes cannot touch.
@@ -81,7 +82,9 @@ def mjcf_spec(biped: Biped, servo: ServoSettings | None = None) -> mujoco.MjSpec
     root.add_site(name="imu", pos=biped.imu_pos, size=[0.005, 0, 0])
     root.add_site(name="gyro", pos=biped.gyro_pos, size=[0.005, 0, 0])
     for joint in hinges(spec):
-        joint.damping = [(servo or biped.servo_of(joint.name)).damping, 0.0, 0.0]
+        settings = servo or biped.servo_of(joint.name)
+        if settings.kind == "p":  # the damping is the joint's (the Nao's servo); "pd" keeps the file's
+            joint.damping = [settings.damping, 0.0, 0.0]
     for joint in biped.actuated:
         add_servo(spec, joint, servo or biped.servo_of(joint.name))
     for follower, leader in biped.slaved.items():

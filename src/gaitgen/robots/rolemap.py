@@ -41,7 +41,7 @@ SCHEMA = table(
         "feet": table({"left": _FOOT, "right": _FOOT}, ("left", "right")),
         "stand": {"type": "object", "additionalProperties": NUMBER},
         "coupled": {"type": "object", "additionalProperties": {"type": "string"}},
-        "servo": table({"kp": _POSITIVE, "kd": _POSITIVE, "max_speed": _POSITIVE,
+        "servo": table({"kp": _POSITIVE, "kd": _POSITIVE, "max_speed": _POSITIVE, "kind": {"enum": ["pd", "p"]},
                         "joints": {"type": "object", "additionalProperties": _GAINS}}, ("kp", "kd", "max_speed")),
         "physics": table({"timestep": _POSITIVE, "control_period": _POSITIVE,
                           "integrator": {"enum": ["euler", "implicitfast", "implicit", "rk4"]}}),
@@ -94,12 +94,13 @@ def read_rolemap(path: str | Path) -> Biped:
         imu = tuple(float(v) for v in site.pos)
     feet = tuple(sole_of(spec, data["feet"][side]["body"], data["feet"][side].get("sole", ""), side, label)
                  for side in ("left", "right"))
-    default = ServoSettings(kp=float(servo["kp"]), damping=float(servo["kd"]), armature=0.0, frictionloss=0.0)
+    kind = servo.get("kind", "pd")
+    default = ServoSettings(kp=float(servo["kp"]), damping=float(servo["kd"]), armature=0.0, frictionloss=0.0, kind=kind)
     own = {}
     for name, gains in servo.get("joints", {}).items():
         joint = _known(resolve(name), joints, f"servo.joints.{name}", label)
         own[joint] = ServoSettings(kp=float(gains.get("kp", default.kp)), damping=float(gains.get("kd", default.damping)),
-                                   armature=0.0, frictionloss=0.0)
+                                   armature=0.0, frictionloss=0.0, kind=kind)
     physics = Physics(**data.get("physics", {}))
     if round(physics.control_period / physics.timestep) * physics.timestep - physics.control_period > 1e-12:
         raise UsageError(f"{label}: physics.control_period must be a whole number of physics.timestep")

@@ -21,12 +21,18 @@ class ServoJoint(Protocol):
 
 @dataclass(frozen=True)
 class ServoSettings:
-    """Position-servo parameters shared by every motor (joint damping, rotor inertia, ...)."""
+    """Position-servo parameters shared by every motor (joint damping, rotor inertia, ...).
+
+    `kind` "p" is the Nao's identified servo: a P controller whose force is clipped, the damping
+    the joint's (outside the clip: a torque-speed line). "pd" is RoboCup 3D's motor, `(name q dq kp
+    kd tau)`: kp (q* - q) - kd q' clipped as one to the force limit, the damping in the actuator.
+    """
 
     kp: float
     damping: float
     armature: float
     frictionloss: float
+    kind: str = "p"
 
 
 def servo_force_limit(joint: ServoJoint, servo: ServoSettings) -> float:
@@ -42,13 +48,14 @@ def servo_force_limit(joint: ServoJoint, servo: ServoSettings) -> float:
     exceeds the motor's stall torque at the joint; joints without motor data keep their
     table max torque (so their speed stays below max speed: max torque / damping).
     """
-    if joint.stall_torque <= 0.0:
+    if joint.stall_torque <= 0.0 or servo.kind == "pd":
         return joint.max_torque
     return min(joint.stall_torque, servo.damping * joint.max_speed)
 
 
 def add_servo(spec: mujoco.MjSpec, joint: ServoJoint, servo: ServoSettings) -> None:
-    """Position servo: force = kp (target - q), clipped to `servo_force_limit`.
+    """Position servo: force = kp (target - q), clipped to `servo_force_limit` (kind "pd": kp (target -
+    q) - kd q', clipped as one; the joint's own damping is then the robot file's).
 
     The joint's damping (from the servo settings) supplies the velocity term outside the
     clip, so the actuator itself is a pure P controller, as the identified Nao servo is,
@@ -61,7 +68,7 @@ def add_servo(spec: mujoco.MjSpec, joint: ServoJoint, servo: ServoSettings) -> N
     actuator.gaintype = mujoco.mjtGain.mjGAIN_FIXED
     actuator.biastype = mujoco.mjtBias.mjBIAS_AFFINE
     actuator.gainprm[0] = servo.kp
-    actuator.biasprm[:3] = [0.0, -servo.kp, 0.0]
+    actuator.biasprm[:3] = [0.0, -servo.kp, -servo.damping if servo.kind == "pd" else 0.0]
     actuator.ctrlrange = [joint.lower, joint.upper]
     actuator.ctrllimited = True
     actuator.forcerange = [-limit, limit]
