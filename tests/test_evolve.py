@@ -30,7 +30,7 @@ def test_short_evolve_beats_generation_zero(tmp_path, capsys):
     assert max(float(r["best"]) for r in rows[1:]) > float(rows[0]["best"])
     best = json.loads((out / "best.json").read_text())
     assert best["gait"]["name"] == "frontal" and best["oscillator"] == "limit-cycle"
-    assert set(best["parameters"]) >= {"tau", "LKneePitch.offset", "LHipPitch-LKneePitch.b"}
+    assert set(best["parameters"]) >= {"tau", "left_knee.offset", "left_hip_pitch-left_knee.b"}
     assert (out / "run.toml").is_file() and (out / "plots" / "fitness.png").stat().st_size > 1000
 
 
@@ -120,12 +120,12 @@ def test_bad_gait_files_are_named(tmp_path, capsys):
     source = (resources.files("gaitgen.gaits") / "frontal.toml").read_text()
     cases = {
         "inverted.toml": (source.replace("tau = [0.045, 0.11]", "tau = [0.11, 0.045]"), "genes.tau"),
-        "joint.toml": (source.replace('"LKneePitch", "LAnklePitch"]\n', '"LKneePitch", "LToe"]\n', 1), "LToe"),
+        "joint.toml": (source.replace('"left_knee", "left_ankle_pitch"]\n', '"left_knee", "left_toe"]\n', 1), "left_toe"),
         "broken.toml": ("name = [", "TOML"),
         "worst.toml": (source + "\n[worlds]\ncount = 4\nworst = 0\n", "worlds.worst"),
         "unconnected.toml": ("\n".join(line for line in source.splitlines() if "[[network.connection]]" not in line
-                                       and not line.startswith('joints = ["LHipPitch", "LKneePitch"]')
-                                       and not line.startswith('joints = ["LKneePitch", "LAnklePitch"]')),
+                                       and not line.startswith('joints = ["left_hip_pitch", "left_knee"]')
+                                       and not line.startswith('joints = ["left_knee", "left_ankle_pitch"]')),
                              "coupled to no other oscillator"),
     }
     for name, (text, needle) in cases.items():

@@ -60,16 +60,16 @@ def test_arm_sync_locks_the_simulated_shoulders_at_0_and_pi(tmp_path: Path, caps
 def test_frontal_study_writes_its_figures_and_table(frontal) -> None:
     out, summary = frontal
     assert {"best_run", "best_validated_speed_mps", "parameters", "tracking_rms_rad", "final_fitness_mean"} <= summary.keys()
-    assert set(summary["tracking_rms_rad"]) == {"LHipPitch", "LKneePitch", "LAnklePitch", "RHipPitch", "RKneePitch",
-                                                "RAnklePitch"}
+    assert set(summary["tracking_rms_rad"]) == {"left_hip_pitch", "left_knee", "left_ankle_pitch", "right_hip_pitch",
+                                                "right_knee", "right_ankle_pitch"}
     for name in ("fitness.png", "joints.png", "parameters.png"):
         _assert_png(out / name)
     _assert_png(out / "filmstrip.png", 50_000)
     parameters = _rows(out / "parameters.csv")
-    assert parameters[0]["name"] == "tau" and "LHipPitch-LKneePitch.b" in {row["name"] for row in parameters}
+    assert parameters[0]["name"] == "tau" and "left_hip_pitch-left_knee.b" in {row["name"] for row in parameters}
     assert float(parameters[0]["value"]) == pytest.approx(summary["parameters"]["tau"], rel=1e-5)
     joints = _rows(out / "joints.csv")
-    assert {"LKneePitch_command", "RAnklePitch_angle"} <= joints[0].keys()
+    assert {"left_knee_command", "right_ankle_pitch_angle"} <= joints[0].keys()
     assert len(_rows(out / "fitness.csv")) == 2
     assert sorted(p.name for p in (out / "runs").iterdir()) == ["run0", "run1"]
 
@@ -145,7 +145,7 @@ def test_lateral_gaits_load_and_random_genes_rarely_fall(robot, name: str, direc
     from gaitgen.sim.evaluate import Evaluator
 
     gait = load_gait(name, robot)
-    assert gait.joints == ("LHipRoll", "LAnkleRoll", "RHipRoll", "RAnkleRoll")
+    assert gait.joints == ("left_hip_roll", "left_ankle_roll", "right_hip_roll", "right_ankle_roll")
     assert tuple(gait.target_direction) == (0.0, direction)
     evaluator = Evaluator(robot, gait, "limit-cycle", EpisodeConfig(episode_s=3.0), workers=2)
     try:
@@ -189,7 +189,7 @@ def test_tiny_lateral_evolve_writes_a_replayable_result(tmp_path: Path, capsys) 
                    "--validate", "2", "--out", str(out))
     assert summary["generations"] == 2
     best = json.loads((out / "best.json").read_text())
-    assert best["gait"]["name"] == "lateral-left" and "LHipRoll-LAnkleRoll.b" in best["parameters"]
+    assert best["gait"]["name"] == "lateral-left" and "left_hip_roll-left_ankle_roll.b" in best["parameters"]
     replay = _run(capsys, "replay", str(out / "best.json"), "--seconds", "2")
     assert replay["fitness"] == pytest.approx(best["validation"]["fitness"])
 

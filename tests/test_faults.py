@@ -227,8 +227,8 @@ def test_an_empty_gene_range_is_named(tmp_path, capsys):
 
     source = (resources.files("gaitgen.gaits") / "frontal.toml").read_text()
     gait = tmp_path / "empty.toml"
-    gait.write_text(source.replace("LAnklePitch = [0.02, 0.30]", "LAnklePitch = [0.1, 0.1]"))
-    _exit_2(["evolve", str(gait), "--out", str(tmp_path / "never")], "genes.amplitude.LAnklePitch", capsys)
+    gait.write_text(source.replace("left_ankle_pitch = [0.02, 0.30]", "left_ankle_pitch = [0.1, 0.1]"))
+    _exit_2(["evolve", str(gait), "--out", str(tmp_path / "never")], "genes.amplitude.left_ankle_pitch", capsys)
     assert not (tmp_path / "never").exists()
 
 

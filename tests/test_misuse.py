@@ -51,21 +51,22 @@ def test_the_default_run_directory_names_the_oscillator(tmp_path: Path, capsys, 
 
 
 FRONTAL = (Path(__file__).resolve().parents[1] / "src" / "gaitgen" / "gaits" / "frontal.toml").read_text()
-IN_LEG = '[[network.connection]]\njoints = ["LHipPitch", "LKneePitch"]'
+IN_LEG = '[[network.connection]]\njoints = ["left_hip_pitch", "left_knee"]'
 
 
 @pytest.mark.parametrize("text, needle", [
     (FRONTAL.replace("mirror = true", "mirorr = true"), "network.mirorr: unknown key (did you mean mirror?)"),
     (FRONTAL + "\n[fitnes]\nheading_weight = 1.0\n", "fitnes: unknown key (did you mean fitness?)"),
     (FRONTAL + "\n[fitness]\nenergy_weight = 1.0\n", "fitness.energy_weight: unknown key"),
-    (FRONTAL.replace("LKneePitch = [0.02, 0.40]", "LKneePich = [0.02, 0.40]"),
-     "genes.amplitude.LKneePich: not a joint of network.joints (did you mean LKneePitch?)"),
-    (FRONTAL.replace(IN_LEG, IN_LEG.replace('"LKneePitch"]', '"LHipRoll"]')),
-     "network.connection[0].joints: LHipRoll is not a joint of network.joints"),
+    (FRONTAL.replace("left_knee = [0.02, 0.40]", "left_kneee = [0.02, 0.40]"),
+     "genes.amplitude.left_kneee: not a joint of network.joints (did you mean left_knee?)"),
+    (FRONTAL.replace(IN_LEG, IN_LEG.replace('"left_knee"]', '"left_hip_roll"]')),
+     "network.connection[0].joints: left_hip_roll is not a joint of network.joints"),
     (FRONTAL.replace(IN_LEG, IN_LEG + "\nb = 0.3"), "network.connection[0].b: unknown key"),
-    (FRONTAL.replace("LKneePitch = [0.4, 1.5]", "LKneePitch = [0.4, 3.0]"),
-     "genes.offset.LKneePitch: offsets [0.4, 3] reach outside the joint's range"),
-    (FRONTAL.replace("LHipPitch = [0.02, 0.35]", "LHipPitch = [-0.1, 0.35]"), "genes.amplitude.LHipPitch[0]: must be >= 0"),
+    (FRONTAL.replace("left_knee = [0.4, 1.5]", "left_knee = [0.4, 3.0]"),
+     "genes.offset.left_knee: offsets [0.4, 3] reach outside the joint's range"),
+    (FRONTAL.replace("left_hip_pitch = [0.02, 0.35]", "left_hip_pitch = [-0.1, 0.35]"),
+     "genes.amplitude.left_hip_pitch[0]: must be >= 0"),
     (FRONTAL.replace("tau = [0.045, 0.11]", 'tau = "fast"'), "genes.tau: must be a list"),
 ])
 def test_gait_file_mistakes_name_their_key(tmp_path: Path, capsys, text: str, needle: str) -> None:

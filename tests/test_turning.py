@@ -15,25 +15,25 @@ from gaitgen.sim.trajectories import Trajectories
 
 def test_the_hip_yaw_pitch_is_one_oscillator_coupled_to_the_left_leg_only() -> None:
     gait = load_gait("turn-left", load(DEFAULT_ROBOT))
-    assert gait.joints == ("LHipPitch", "LKneePitch", "LAnklePitch", "RHipPitch", "RKneePitch", "RAnklePitch",
-                           "LHipYawPitch")
-    yaw = [c for c in gait.network.connections if "LHipYawPitch" in (c.joint_i, c.joint_j)]
-    assert [(c.joint_i, c.joint_j) for c in yaw] == [("LHipPitch", "LHipYawPitch")]
+    assert gait.joints == ("left_hip_pitch", "left_knee", "left_ankle_pitch", "right_hip_pitch", "right_knee",
+                           "right_ankle_pitch", "left_hip_yaw")
+    yaw = [c for c in gait.network.connections if "left_hip_yaw" in (c.joint_i, c.joint_j)]
+    assert [(c.joint_i, c.joint_j) for c in yaw] == [("left_hip_pitch", "left_hip_yaw")]
     genome = Genome.of(gait, "limit-cycle")
     cpg = genome.cpg(np.full((2, genome.size), 0.5))
     assert cpg.shape == (2, 7)
     params = genome.decode(np.full((1, genome.size), 0.5))
     offsets = cpg.targets()[0] - cpg.state()[0][0]
-    assert offsets[6] == pytest.approx(params["LHipYawPitch.offset"][0])  # not negated, not copied
+    assert offsets[6] == pytest.approx(params["left_hip_yaw.offset"][0])  # not negated, not copied
     x, v = cpg.state()
-    assert np.hypot(x, v)[0, 6] == pytest.approx(params["LHipYawPitch.amplitude"][0])
+    assert np.hypot(x, v)[0, 6] == pytest.approx(params["left_hip_yaw.amplitude"][0])
 
 
 @pytest.mark.parametrize("edit, message", [
     (lambda t: 'target = [1.0, 0.0]\n' + t, "either target"),
     (lambda t: t.replace('turn = "left"\n', ""), "either target"),
     (lambda t: t.replace('turn = "left"', 'turn = "up"'), "fitness.turn"),
-    (lambda t: t.replace('unmirrored = ["LHipYawPitch"]', 'unmirrored = ["LHipYaw"]'), "did you mean LHipYawPitch"),
+    (lambda t: t.replace('unmirrored = ["left_hip_yaw"]', 'unmirrored = ["left_hip_ya"]'), "did you mean left_hip_yaw"),
     (lambda t: t.replace("mirror = true", "mirror = false"), "unmirrored: only means something"),
 ])
 def test_a_turning_gait_file_with_a_mistake_is_refused_by_name(edit, message: str) -> None:

@@ -19,7 +19,7 @@ from gaitgen.cpg import Connection
 from gaitgen.errors import UsageError
 from gaitgen.gaits.command import parse_command
 from gaitgen.gaits.gait import Contact, Gait, Reflex
-from gaitgen.gaits.robot_fit import on_robot
+from gaitgen.gaits.robot_fit import check_joints, on_robot
 from gaitgen.gaits.schema import check
 from gaitgen.gaits.sprint import sprint_factors
 
@@ -69,6 +69,8 @@ def parse_gait(text: str, label: str, robot: RobotModel | None = None) -> Gait:
     except tomllib.TOMLDecodeError as error:
         raise UsageError(f"gait {label}: not valid TOML ({error})") from None
     check(data, label)
+    if robot is not None:
+        check_joints(data["network"]["joints"], label, robot)
     _check_joints(data, label)
     gait = _parse(data, text, f"gait {label}: ")
     _validate(gait, label)

@@ -63,11 +63,18 @@ def _reachable(gait: Gait, robot: RobotModel, given: set[str], where: str) -> di
     return ranges
 
 
+def check_joints(joints: list[str], label: str, robot: RobotModel) -> None:
+    """network.joints are the robot's (by role or name): checked first, before the tables that name them."""
+    names, resolve = robot.joint_names, robot.biped.resolve
+    for joint in joints:
+        if resolve(joint) not in names:
+            valid = (*names, *robot.biped.roles)
+            raise UsageError(f"gait {label}: network.joints: {joint} is not a joint of {robot.biped.name}"
+                             f"{_nearest(joint, valid)}")
+
+
 def _check(gait: Gait, where: str, robot: RobotModel) -> None:
     names, resolve, name = robot.joint_names, robot.biped.resolve, robot.biped.name
-    for joint in gait.side_joints:
-        if resolve(joint) not in names:
-            raise UsageError(f"{where}: network.joints: {joint} is not a joint of {name}{_nearest(joint, names)}")
     unknown = [j for j in gait.network.joints if resolve(j) not in names]
     if unknown:
         raise UsageError(f"{where}: {unknown[0]} (the mirror of a joint in network.joints) is not a joint of {name}")
