@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Regenerate the evolved results shipped in src/gaitgen/gaits/results/ (what `gaitgen replay NAME`,
 # `race NAME`, `transfer NAME`, `robustness NAME` and `deploy NAME` run without evolving first):
-# one `gaitgen evolve GAIT --seed 21` with the defaults per shipped gait (ROBOT:GAIT: on that robot, shipped as
+# one `gaitgen evolve GAIT --seed 21` (SEED_OF below: another) with the defaults per shipped gait (ROBOT:GAIT: on that robot, shipped as
 # ROBOT-GAIT; the Booster T1's frontal is t1:frontal) (the walk engine's gait, `walk`, with
 # the options of RUN_OPTIONS below: a population of 24, 250 generations of 16 s episodes). Same seed and the versions of
 # constraints.txt, same best.json, so the files are reproduced exactly; a killed run continues where it
@@ -17,6 +17,8 @@ seed=${SEED:-21}
 gaits=("$@")
 [ ${#gaits[@]} -gt 0 ] || gaits=(frontal lateral-left lateral-right turn-left turn-right frontal-feedback frontal-robust frontal-sprint walk t1:frontal)
 declare -A RUN_OPTIONS=([walk]="--population 24 --generations 250 --episode 16")
+# seed 21 evolves no walk on the T1 (it shuffles 0.15 m in 30 s and falls: not shipped); the T1's is seed 1
+declare -A SEED_OF=([t1:frontal]=1)
 
 evolve() {  # evolve [ROBOT:]GAIT SEED OUT: a fresh run, or the rest of a killed one
   local options=${RUN_OPTIONS[$1]:-}
@@ -54,8 +56,9 @@ if [ "${gaits[0]}" = "--test-walk" ]; then
 fi
 for gait in "${gaits[@]}"; do
   name=${gait/:/-}  # t1:frontal (the Booster T1's frontal) ships as t1-frontal
-  out=runs/ship/$name-s$seed
-  evolve "$gait" "$seed" "$out"
+  run_seed=${SEED_OF[$gait]:-$seed}
+  out=runs/ship/$name-s$run_seed
+  evolve "$gait" "$run_seed" "$out"
   check "$out"
   cp "$out/best.json" "src/gaitgen/gaits/results/$name.json"
 done

@@ -29,7 +29,7 @@ def test_the_shipped_t1_walk_covers_most_of_its_replay_in_the_leagues_server(cap
 @pytest.mark.parametrize("argv, needle", [
     (["rcss-agent", "frontal", "--spawn"], "does not run"),  # a Nao result
     (["rcss-agent", "t1-frontal", "--spawn", "--port", "60000"], "--port"),
-    (["rcss-agent", "t1-frontal", "--port", str(free_port()), "--timeout", "2"], "rcss-agent"),  # nobody listens
+    (["rcss-agent", "t1-frontal", "--port", str(free_port()), "--timeout", "2"], "no rcssservermj"),  # nobody listens
 ])
 def test_what_the_server_cannot_run_is_one_line(capsys, argv, needle) -> None:
     assert main(argv) == 2
