@@ -74,6 +74,7 @@ SCHEMA = table(
             "tau": {**PAIR, "items": {"type": "number", "exclusiveMinimum": 0}},
             "amplitude": {"type": "object", "additionalProperties": {**PAIR, "items": {"type": "number", "minimum": 0}}},
             "offset": {"type": "object", "additionalProperties": PAIR},
+            "heading_weight": {"type": "number", "minimum": 0},
         })},
         "feedback": table({
             "contact": table({"gain": {**PAIR, "items": {"type": "number", "minimum": 0}}, "phase": PAIR},
