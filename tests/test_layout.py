@@ -27,7 +27,7 @@ LAYERS = [
     {"engines"},
     {"results"},
     {"evolve"},
-    {"playback"},
+    {"playback", "envs"},
     {"drive", "checks", "bench"},
     {"naoqi", "rcss"},
     {"report", "experiments"},
