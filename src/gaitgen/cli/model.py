@@ -118,10 +118,18 @@ def _add_snapshot(sub: argparse._SubParsersAction) -> None:
 def cmd_bench(args: argparse.Namespace) -> None:
     from gaitgen import bench
 
+    robot = robot_of(args)
     if args.physics:
-        summary = bench.physics(robot_of(args))
+        summary = bench.physics(robot)
     else:
-        summary = bench.engine(robot_of(args))
+        summary = bench.engine(robot)
+        try:  # the Gymnasium vector environment, when the rl extra is installed
+            from gaitgen.envs.bench import vector_env_throughput
+        except ImportError:
+            summary["vector_env_over_open_loop"] = None
+        else:
+            vector = vector_env_throughput(robot.key or robot.biped.name)
+            summary.update({k: vector[k] for k in ("vector_env_steps_per_s", "vector_env_over_open_loop")})
     emit(summary, args.json, print_pairs)
 
 
