@@ -21,7 +21,6 @@ import numpy as np
 from mujoco import rollout
 
 from gaitgen.robots import RobotModel
-from gaitgen.robots.biped import FLOOR_CONTACT
 from gaitgen.sensing.state import FULL
 from gaitgen.sim.runner import step_row
 from gaitgen.sim.worlds import World
@@ -29,33 +28,12 @@ from gaitgen.sim.worlds import World
 # what the batch model computes: the sole touch sensors (as the closed loop's `touch_model`) and
 # MuJoCo's accelerometer, which the closed loop does not read but a policy may
 OBSERVED = (mujoco.mjtSensor.mjSENS_TOUCH, mujoco.mjtSensor.mjSENS_ACCELEROMETER)
-# what `World.model` may change in a compiled model; copied from its model, not computed again
-WORLD_FIELDS = ("geom_friction", "body_mass", "body_inertia", "actuator_gainprm", "actuator_biasprm")
 
 
 def observed_model(robot: RobotModel, world: World) -> mujoco.MjModel:
     """`world.model(robot, sensors=True)` (bumps, scaled friction, masses and servo gains, a slope)
-    with the accelerometer kept beside the touch sensors: the world's numbers are copied from that
-    model, so only the sensors differ (a test steps both)."""
-    reference = world.model(robot, sensors=True)
-    spec = robot.spec.copy()
-    friction = robot.biped.physics.floor_friction
-    for k, box in enumerate(world.boxes()):  # the bumps, built as World.model builds them
-        quat = [np.cos(box.yaw / 2), 0.0, 0.0, np.sin(box.yaw / 2)]
-        spec.worldbody.add_geom(
-            name=f"bump{k}", type=mujoco.mjtGeom.mjGEOM_BOX, size=[box.half_x, box.half_y, box.height / 2],
-            pos=[box.x, box.y, box.height / 2], quat=quat, friction=friction, condim=3,
-            contype=FLOOR_CONTACT[0], conaffinity=FLOOR_CONTACT[1], rgba=[0.55, 0.45, 0.3, 1])
-    for sensor in list(spec.sensors):
-        if sensor.type not in OBSERVED:
-            spec.delete(sensor)
-    model = spec.compile()
-    if model.ngeom != reference.ngeom:
-        raise RuntimeError("the world's model and the observed model differ in their geoms")
-    for field in WORLD_FIELDS:
-        getattr(model, field)[:] = getattr(reference, field)
-    model.opt.gravity[:] = reference.opt.gravity
-    return model
+    with the accelerometer kept beside the touch sensors: only the sensors differ (a test steps both)."""
+    return world.model(robot, keep=OBSERVED)
 
 
 class TickPhysics:

@@ -118,12 +118,16 @@ class World:
         tilt, heading = np.radians(self.slope_deg), self.slope_direction_rad
         return -g * np.array([np.sin(tilt) * np.cos(heading), np.sin(tilt) * np.sin(heading), np.cos(tilt)])
 
-    def model(self, robot: RobotModel, sensors: bool = False) -> mujoco.MjModel:
+    def model(self, robot: RobotModel, sensors: bool = False, keep: tuple[int, ...] | None = None) -> mujoco.MjModel:
         """A model of this world: sensors off as `robot.blind_model` (open loop), or only the sole
-        touch sensors on as `closed_loop.touch_model` (`sensors=True`, for closed-loop gaits)."""
+        touch sensors on as `closed_loop.touch_model` (`sensors=True`, for closed-loop gaits), or
+        the sensors of the types in `keep` (a Gymnasium environment adds the accelerometer)."""
+        keep = tuple(keep) if keep is not None else ((mujoco.mjtSensor.mjSENS_TOUCH,) if sensors else ())
         boxes = self.boxes()
-        if not boxes:
-            model = touch_model(robot) if sensors else copy.deepcopy(robot.blind_model)
+        if not boxes and not keep:
+            model = copy.deepcopy(robot.blind_model)
+        elif not boxes and keep == (mujoco.mjtSensor.mjSENS_TOUCH,):
+            model = touch_model(robot)
         else:
             spec = robot.spec.copy()
             friction = robot.biped.physics.floor_friction
@@ -134,7 +138,7 @@ class World:
                     pos=[box.x, box.y, box.height / 2], quat=quat, friction=friction, condim=3,
                     contype=FLOOR_CONTACT[0], conaffinity=FLOOR_CONTACT[1], rgba=[0.55, 0.45, 0.3, 1])
             for sensor in list(spec.sensors):
-                if not sensors or sensor.type != mujoco.mjtSensor.mjSENS_TOUCH:
+                if sensor.type not in keep:
                     spec.delete(sensor)
             model = spec.compile()
         if self.friction_scale != 1.0:
