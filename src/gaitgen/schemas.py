@@ -34,6 +34,12 @@ def check_schema(schema: dict[str, Any], data: dict[str, Any], label: str,
         raise UsageError(f"{label}: {_describe(errors[0], hints or {})}")
 
 
+def did_you_mean(name: str, valid) -> str:
+    """" (did you mean X?)" for the nearest of `valid` to a mistyped `name`, or "" if none is near."""
+    near = difflib.get_close_matches(name, list(valid), n=1)
+    return f" (did you mean {near[0]}?)" if near else ""
+
+
 def key_path(parts) -> str:
     """network.connection[1].joints from ("network", "connection", 1, "joints")."""
     out = ""
@@ -48,8 +54,7 @@ def _describe(error, hints: dict[tuple[str, ...], str]) -> str:
     if error.validator == "additionalProperties":
         allowed = list(error.schema.get("properties", {}))
         unknown = sorted(set(error.instance) - set(allowed))[0]
-        near = difflib.get_close_matches(unknown, allowed, n=1)
-        hint = f" (did you mean {near[0]}?)" if near else f" (valid: {', '.join(allowed)})"
+        hint = did_you_mean(unknown, allowed) or f" (valid: {', '.join(allowed)})"
         named = tuple(p for p in path if not isinstance(p, int))
         if named in hints:
             hint += f"; {hints[named]}"

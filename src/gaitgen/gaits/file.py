@@ -6,7 +6,6 @@ The genes it implies for each oscillator model, and the CPG they build, are `gai
 
 from __future__ import annotations
 
-import difflib
 import math
 import tomllib
 from importlib import resources
@@ -22,6 +21,7 @@ from gaitgen.gaits.gait import Contact, Gait, Reflex
 from gaitgen.gaits.robot_fit import check_joints, on_robot
 from gaitgen.gaits.schema import check
 from gaitgen.gaits.sprint import sprint_factors
+from gaitgen.schemas import did_you_mean
 
 if TYPE_CHECKING:
     from gaitgen.robots import RobotModel
@@ -94,7 +94,7 @@ def _check_joints(data: dict[str, Any], label: str) -> None:
         given = data["genes"][table]
         for joint in given:
             if joint not in side:
-                raise UsageError(f"{where}: genes.{table}.{joint}: not a joint of network.joints{_nearest(joint, side)}")
+                raise UsageError(f"{where}: genes.{table}.{joint}: not a joint of network.joints{did_you_mean(joint, side)}")
         for joint in side:
             if joint not in given:
                 raise UsageError(f"{where}: genes.{table}.{joint}: missing (every joint of network.joints needs a range)")
@@ -102,20 +102,17 @@ def _check_joints(data: dict[str, Any], label: str) -> None:
         for name in (joint, leader):
             if name not in side:
                 raise UsageError(f"{where}: genes.offset_follows.{joint}: {name} is not a joint of network.joints"
-                                 f"{_nearest(name, side)}")
+                                 f"{did_you_mean(name, side)}")
     for key in ("flip", "unmirrored"):
         for name in data["network"].get(key, ()):
             if name not in side:
-                raise UsageError(f"{where}: network.{key}: {name} is not a joint of network.joints{_nearest(name, side)}")
+                raise UsageError(f"{where}: network.{key}: {name} is not a joint of network.joints{did_you_mean(name, side)}")
     for k, connection in enumerate(data["network"].get("connection", ())):
         for name in connection["joints"]:
             if name not in side:
                 raise UsageError(f"{where}: network.connection[{k}].joints: {name} is not a joint of network.joints "
                                  f"(in-leg connections join joints of one side; across the legs use [[network.cross]])")
 
-
-def _nearest(name: str, valid) -> str:
-    return f" (did you mean {near[0]}?)" if (near := difflib.get_close_matches(name, list(valid), n=1)) else ""
 
 
 def _parse(data: dict[str, Any], source: str, where: str) -> Gait:

@@ -14,11 +14,11 @@ range outside is the file's mistake); each mistake is one line.
 from __future__ import annotations
 
 import dataclasses
-import difflib
 from typing import TYPE_CHECKING, Any
 
 from gaitgen.errors import UsageError
 from gaitgen.gaits.gait import Gait, offset_interval
+from gaitgen.schemas import did_you_mean
 
 if TYPE_CHECKING:
     from gaitgen.robots import RobotModel
@@ -32,7 +32,7 @@ def on_robot(gait: Gait, data: dict[str, Any], label: str, robot: RobotModel) ->
         for joint in own.get(table, {}):
             if joint not in gait.side_joints:
                 raise UsageError(f"{where}: robot.{robot.biped.name}.{table}.{joint}: not a joint of network.joints"
-                                 f"{_nearest(joint, gait.side_joints)}")
+                                 f"{did_you_mean(joint, gait.side_joints)}")
     scale = robot.biped.tau_scale
     tau = tuple(own["tau"]) if "tau" in own else (gait.tau_range[0] * scale, gait.tau_range[1] * scale)
     fitted = dataclasses.replace(
@@ -73,7 +73,7 @@ def check_joints(joints: list[str], label: str, robot: RobotModel) -> None:
         if resolve(joint) not in names:
             valid = (*names, *robot.biped.roles)
             raise UsageError(f"gait {label}: network.joints: {joint} is not a joint of {robot.biped.name}"
-                             f"{_nearest(joint, valid)}")
+                             f"{did_you_mean(joint, valid)}")
 
 
 def _check(gait: Gait, where: str, robot: RobotModel) -> None:
@@ -85,7 +85,7 @@ def _check(gait: Gait, where: str, robot: RobotModel) -> None:
         for joint in reflex.joints:
             if resolve(joint) not in names:
                 raise UsageError(f"{where}: feedback.reflex[{k}].joints: {joint} is not a joint of {name}"
-                                 f"{_nearest(joint, names)}")
+                                 f"{did_you_mean(joint, names)}")
     limits = dict(zip(names, zip(robot.ctrl_low, robot.ctrl_high)))
     for joint in sorted(gait.side_joints, key=lambda j: j in gait.offset_follows):  # a leader's own range first
         low, high = offset_interval(gait, joint)
@@ -96,6 +96,3 @@ def _check(gait: Gait, where: str, robot: RobotModel) -> None:
                              f"outside the joint's range [{lower:.4g}, {upper:.4g}] on {name} (a [robot.{name}] "
                              f"table can give it its own range)")
 
-
-def _nearest(name: str, valid) -> str:
-    return f" (did you mean {near[0]}?)" if (near := difflib.get_close_matches(name, list(valid), n=1)) else ""
