@@ -12,7 +12,7 @@ from gaitgen.errors import UsageError
 from gaitgen.evolve.files import read_checkpoint, read_run_toml
 from gaitgen.evolve.optimizers import OPTIMIZERS
 from gaitgen.gaits import OSCILLATORS, Gait, Genome, load_gait
-from gaitgen.robots import DEFAULT_ROBOT, biped, load, robot_key
+from gaitgen.robots import DEFAULT_ROBOT, biped, load
 
 BACKENDS = ("local", "ray")
 # What a resumed run must share with the run it continues (generations may grow).
@@ -39,7 +39,7 @@ class RunConfig:
     start_noise_rad: float = 1e-4  # each generation's episodes start with joint angles off by N(0, this); 0: exact
 
     def check(self) -> None:
-        biped(robot_key(self.robot))  # an unknown robot, or a role map with a mistake: one line
+        biped(self.robot)  # an unknown robot, or a role map with a mistake: one line
         if self.optimizer not in OPTIMIZERS:
             raise UsageError(f"unknown optimizer {self.optimizer!r} (known: {', '.join(OPTIMIZERS)})")
         if self.oscillator not in OSCILLATORS:

@@ -30,29 +30,30 @@ def robot_names() -> tuple[str, ...]:
     return (NAO.name, *folders)
 
 
-@lru_cache(maxsize=None)
-def biped(key: str) -> Biped:
-    """The robot a name or a path names, read and checked (not compiled)."""
-    if key == NAO.name:
-        return NAO
+def robot_key(key: str) -> str:
+    """The one spelling of a robot: its name if shipped, else its role map's absolute path (an MJCF
+    file's is the robot.toml beside it); anything else is one line naming the known robots."""
     if key in robot_names():
-        return read_rolemap(Path(str(resources.files("gaitgen.robots") / key / ROLEMAP)))
+        return key
     path = Path(key)
     if path.suffix == ".xml":
         path = path.with_name(ROLEMAP)
         if not path.is_file():
             raise UsageError(f"robot {key}: an MJCF file needs its role map beside it ({path} does not exist)")
-    if path.suffix == ".toml":
-        return read_rolemap(path)
-    raise UsageError(f"unknown robot {key!r} (known: {', '.join(robot_names())}; or the path of a robot.toml)")
+    if path.suffix != ".toml":
+        raise UsageError(f"unknown robot {key!r} (known: {', '.join(robot_names())}; or the path of a robot.toml)")
+    return str(path.resolve())
 
 
-def robot_key(key: str) -> str:
-    """The one spelling of a robot: its name if shipped, else its role map's absolute path."""
+@lru_cache(maxsize=None)
+def biped(key: str) -> Biped:
+    """The robot a name or a path names, read and checked (not compiled)."""
+    key = robot_key(key)
+    if key == NAO.name:
+        return NAO
     if key in robot_names():
-        return key
-    path = Path(key)
-    return str((path.with_name(ROLEMAP) if path.suffix == ".xml" else path).resolve())
+        return read_rolemap(Path(str(resources.files("gaitgen.robots") / key / ROLEMAP)))
+    return read_rolemap(Path(key))
 
 
 @lru_cache(maxsize=None)
