@@ -102,6 +102,7 @@ class Biped:
     description: str = ""
     credit: str = ""  # whose robot file it is, under which licence
     digest: str = ""  # sha-256 of the robot file and role map, which a result records
+    height: float = 0.0  # m at the zero pose (an MJCF robot's, read once): its tracking camera is framed to it
 
     def resolve(self, name: str) -> str:
         """A joint's name from a role (left_knee) or from its own name."""

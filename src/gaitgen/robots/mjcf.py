@@ -26,15 +26,20 @@ from gaitgen.robots.servo import ServoSettings, add_servo
 FSR_NAMES = ("FL", "FR", "RL", "RR")  # front/rear, left/right: the Nao's four sole cells
 
 
-def load_file(path: str | Path, label: str) -> mujoco.MjSpec:
-    """The MJCF file parsed and compiled once as it is (so a broken file is one line here, not later)."""
+def load_file(path: str | Path, label: str) -> tuple[mujoco.MjSpec, float]:
+    """The MJCF file parsed and compiled once as it is (so a broken file is one line here, not later),
+    and the robot's height at its zero pose, from its colliding geoms' bounding spheres."""
     try:
         spec = mujoco.MjSpec.from_file(str(path))
-        spec.compile()
+        model = spec.compile()
     except Exception as error:  # MuJoCo raises ValueError for both parse and compile errors
         message = str(error).strip().splitlines()[0] if str(error).strip() else error.__class__.__name__
         raise UsageError(f"{label}: {path} does not compile as MJCF: {message}") from None
-    return spec
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    solid = (model.geom_contype != 0) | (model.geom_conaffinity != 0)
+    z, r = data.geom_xpos[solid, 2], model.geom_rbound[solid]
+    return spec, float((z + r).max() - (z - r).min())
 
 
 def hinges(spec: mujoco.MjSpec) -> list[mujoco.MjsJoint]:
@@ -96,16 +101,5 @@ def mjcf_spec(biped: Biped, servo: ServoSettings | None = None) -> mujoco.MjSpec
     for foot in biped.feet:
         add_fsr_sites(spec.body(foot.body), foot)
     add_sensors(spec, biped)
-    height = _height(spec)
-    add_camera(root, 1.6 * height, 0.45 * height)  # the Nao's view: 0.9 m out, 0.35 m up, for 0.57 m
+    add_camera(root, 1.6 * biped.height, 0.45 * biped.height)  # the Nao's view: 0.9 m out, 0.35 m up, for 0.57 m
     return spec
-
-
-def _height(spec: mujoco.MjSpec) -> float:
-    """The robot's height at its zero pose, from its colliding geoms' bounding spheres."""
-    model = spec.compile()
-    data = mujoco.MjData(model)
-    mujoco.mj_kinematics(model, data)
-    solid = (model.geom_contype != 0) | (model.geom_conaffinity != 0)
-    z, r = data.geom_xpos[solid, 2], model.geom_rbound[solid]
-    return float((z + r).max() - (z - r).min())

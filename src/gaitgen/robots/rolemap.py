@@ -65,7 +65,7 @@ def read_rolemap(path: str | Path) -> Biped:
         raise UsageError(f"{label}: not valid TOML ({error})") from None
     check_schema(SCHEMA, data, label)
     file = mjcf_path(data["mjcf"], path, label)
-    spec = load_file(file, label)
+    spec, height = load_file(file, label)
     joints = {j.name: j for j in hinges(spec)}
     roles = _roles(data, joints, label)
     resolve = lambda name: roles.get(name, name)  # noqa: E731
@@ -110,7 +110,7 @@ def read_rolemap(path: str | Path) -> Biped:
         name=data["name"], root=data["torso"], links=(), joints=table_joints, feet=feet, servo=default,
         stand_pose=stand, slaved=coupled, imu_pos=imu, gyro_pos=imu, physics=physics, roles=roles, mjcf=str(file),
         free_joint=free.name, servo_joints=own, tau_scale=float(data.get("gait", {}).get("tau_scale", 1.0)),
-        description=data.get("description", ""), credit=data.get("credit", ""), digest=digest,
+        description=data.get("description", ""), credit=data.get("credit", ""), digest=digest, height=height,
     )
 
 
