@@ -13,6 +13,7 @@ what `replay_distance` measures in gaitgen's own simulation.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -58,7 +59,7 @@ def play(result: Result, link: RcssLink, seconds: float) -> AgentRun:
     kp = {n: robot.biped.servo_of(n).kp for n in names}
     kd = {n: robot.biped.servo_of(n).damping for n in names}
     stand = dict(zip(names, robot.stand_ctrl))
-    link.init(league_robot(result), "gaitgen", 1)
+    link.init(league_robot(result), "gaitgen", 1, robot_file=Path(robot.biped.mjcf))  # the file gaitgen evolved on
     place(link, *START, 0.0, hold={n: (stand[n], 0.0, kp[n], kd[n], 0.0) for n in names})
     drive(link, lambda _: stand, HOLD_S, kp, kd)
     controller = result.controller(robot, result.episode(seconds))
