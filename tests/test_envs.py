@@ -72,8 +72,8 @@ def test_make_vec_gives_the_native_vector_env() -> None:
 
 
 @pytest.mark.parametrize("gait, action, scale, seconds, falls", [
-    ("frontal", "joints", 0.3, 3.0, True),  # the fall keeps its share of the progress
-    ("turn-left", "joints", 0.1, 3.0, True),  # scored on the heading change
+    ("frontal", "joints", 1.0, 3.0, True),  # the fall keeps its share of the progress
+    ("turn-left", "joints", 1.0, 3.0, True),  # scored on the heading change
     ("lateral-left", "cpg", 0.3, 2.0, False),  # walks to the end: truncated
 ])
 def test_an_episodes_rewards_add_up_to_the_task_fitness(gait: str, action: str, scale: float, seconds: float,
@@ -113,9 +113,11 @@ def test_zero_cpg_action_is_the_results_replay() -> None:
 
 
 def test_vector_env_restarts_on_the_next_step_and_scores_every_episode() -> None:
-    envs = WalkVectorEnv(3, action="joints", episode_s=0.2)  # some fall before its end, some not
+    envs = WalkVectorEnv(3, action="joints", episode_s=1.0)  # some fall before its end, some not
     first, _ = envs.reset(seed=5)
-    actions = np.random.default_rng(0).uniform(-0.4, 0.4, (300, 3, envs.single_action_space.shape[0]))
+    rng = np.random.default_rng(0)
+    bias = rng.uniform(-1, 1, (3, envs.single_action_space.shape[0]))  # each robot leaning its own way
+    actions = np.clip(bias + 0.2 * rng.normal(size=(450, *bias.shape)), -1, 1)
     ended, returns = np.zeros(3, dtype=bool), np.zeros(3)
     commands: list[list[np.ndarray]] = [[] for _ in range(3)]
     episodes = []
@@ -131,7 +133,7 @@ def test_vector_env_restarts_on_the_next_step_and_scores_every_episode() -> None
             if terminated[i] or truncated[i]:
                 episodes.append((returns[i], np.array(commands[i]), bool(terminated[i])))
         ended = terminated | truncated
-    assert len(episodes) >= 9 and {fell for *_, fell in episodes} == {True, False}  # falls and truncations
+    assert len(episodes) >= 6 and {fell for *_, fell in episodes} == {True, False}  # falls and truncations
     for total, episode_commands, _ in episodes[:6]:
         assert total == pytest.approx(_fitness(envs.batch, episode_commands), rel=1e-9, abs=1e-12)
     envs.close()

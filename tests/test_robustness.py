@@ -312,6 +312,6 @@ def test_perturbed_starts_are_a_case_group_that_finds_the_knife_edge() -> None:
         starts = [c for c in suite(result, seconds) if c.group == "start"]
         assert len(starts) == len(START_SIGMA_RAD) * START_DRAWS
         assert sum(c.world.warm_start for c in starts) == len(START_SIGMA_RAD)
-        outcomes[path.name] = [r["fell"] for r in run_cases(result, starts, seconds)]
+        outcomes[path.name] = [r["fell"] for r in run_cases(result, starts, seconds)[0]]
     assert not any(outcomes[WALK.name])
     assert sum(outcomes["knife-edge-frontal.json"]) >= 3

@@ -28,6 +28,9 @@ MAXIMA: dict[str, float] = {
     "--workers": 256,
     "--worlds": 64,
     "--runs": 100,
+    "--budget": 7 * 24 * 60.0,  # minutes of wall time a run may train (a week)
+    "--marks": 1000,
+    "--envs": 4096,
     "--seed": 2**31 - 1,  # the optimisers seed numpy's RandomState (< 2**32) with seed + 2, an experiment with seed + run
 }
 """The maximum of an option by its name, where its declaration gives none: the same for every command."""

@@ -61,6 +61,12 @@ class Result:
         return float(self.data.get("settle_s", EpisodeConfig.settle_s))
 
     @property
+    def closed_loop(self) -> bool:
+        """Whether its controller reads the sensors (a feedback gait, a trained policy), so every path
+        closes the loop with it; else its commands are made ahead."""
+        return self.gait.closed_loop
+
+    @property
     def tau(self) -> float:
         return float(self.data["parameters"]["tau"])
 
@@ -176,6 +182,8 @@ def read_json(path: Path) -> dict[str, Any]:
         data = json.loads(path.read_text())
     except (json.JSONDecodeError, UnicodeDecodeError) as error:
         raise UsageError(f"result file {path} is not valid JSON ({error})") from None
+    if isinstance(data, dict) and "policy_format" in data:
+        raise UsageError(f"{path} is a trained policy, not a result: replay, robustness and transfer run one")
     if not isinstance(data, dict) or data.get("format") != RESULT_FORMAT:
         raise UsageError(f"result file {path} is not a gaitgen result of format {RESULT_FORMAT}")
     for field in ("gait", "oscillator", "parameters"):
@@ -189,7 +197,7 @@ def recorded_robot(data: dict[str, Any]) -> str:
     return data.get("robot_file") or data.get("robot", DEFAULT_ROBOT)
 
 
-def _robot_of(path: Path, data: dict[str, Any], wanted: str | None) -> RobotModel:
+def checked_robot(path: Path, data: dict[str, Any], wanted: str | None) -> RobotModel:
     """The result's robot, loaded; refused if it is not `wanted` (a --robot), or if its file changed since."""
     named, key = data.get("robot", DEFAULT_ROBOT), recorded_robot(data)
     if wanted is not None:
@@ -214,7 +222,7 @@ def read_result(path: Path | str, robot: str | None = None) -> Result:
     `robot` is given, it must be that one) and its own gait, ready to run."""
     path = locate(path)
     data = read_json(path)
-    robot = _robot_of(path, data, robot)
+    robot = checked_robot(path, data, robot)
     gait_field = data["gait"]
     if not isinstance(gait_field, dict) or "toml" not in gait_field:
         raise UsageError(f"result file {path}: field 'gait' must hold the gait's TOML text")

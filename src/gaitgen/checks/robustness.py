@@ -111,12 +111,13 @@ def suite(result: Result, seconds: float) -> list[Case]:
     return cases
 
 
-def run_cases(result: Result, cases: list[Case], seconds: float, workers: int = 2) -> list[dict]:
-    """Each case's outcome: name, group, value, direction, phase, fell, fall_time_s, distance_m, drift_m."""
+def run_cases(result: Result, cases: list[Case], seconds: float, workers: int = 2) -> tuple[list[dict], int]:
+    """Each case's outcome (name, group, value, direction, phase, fell, fall_time_s, distance_m,
+    drift_m), and the physics steps simulated. `result` may be a trained policy (`envs.policy`)."""
     robot = result.robot
     config, task = result.episode(seconds, result.walk_command), result.task(robot)
     worlds = [case.world for case in cases]
-    if result.gait.closed_loop:
+    if result.closed_loop:
         traj = simulate(robot, worlds, config, task, workers=workers,
                         controllers=lambda rows: result.controller(robot, config, len(rows)))
     else:
@@ -129,7 +130,7 @@ def run_cases(result: Result, cases: list[Case], seconds: float, workers: int = 
                      "phase": case.phase, "fell": row["fell"] or row["failure"] is not None,
                      "fall_time_s": row["fall_time_s"], "distance_m": row["distance_m"], "drift_m": row["drift_m"],
                      "failure": row["failure"]})
-    return rows
+    return rows, traj.steps_simulated
 
 
 def _reach(rows: list[dict], values) -> float:
@@ -174,8 +175,9 @@ def robustness(result: Result, seconds: float, workers: int = 2) -> dict:
     """Run the suite on one result: its summary (with `cases` and the wall time)."""
     started = time.perf_counter()
     cases = suite(result, seconds)
-    summary = summarise(result, run_cases(result, cases, seconds, workers), seconds)
-    summary["wall_s"] = time.perf_counter() - started
+    rows, steps = run_cases(result, cases, seconds, workers)
+    summary = summarise(result, rows, seconds)
+    summary["steps_simulated"], summary["wall_s"] = steps, time.perf_counter() - started
     return summary
 
 

@@ -57,7 +57,8 @@ def cmd_evolve(args: argparse.Namespace) -> None:
              "population": args.population, "generations": args.generations, "seed": args.seed,
              "workers": args.workers, "backend": args.backend, "address": args.address, "episode_s": args.episode,
              "validate_s": args.validate, "worlds": args.worlds, "start_noise_rad": args.start_noise,
-             "robot": None if args.robot is None else robot_key(args.robot)}
+             "robot": None if args.robot is None else robot_key(args.robot),
+             "budget_s": None if args.budget is None else 60.0 * args.budget}
     if args.gait is None and not (args.resume and args.out):
         raise UsageError("gaitgen evolve: give a GAIT to start a run, or --out DIR --resume to continue one")
     config = RunConfig(**{k: v for k, v in given.items() if v is not None})
@@ -127,6 +128,8 @@ def _add_evolve(sub: argparse._SubParsersAction) -> None:
                         help=f"each generation's episodes start with the joint angles off by N(0, RAD), drawn anew each "
                              f"generation, so no walk lives on one numerical trajectory (default {defaults.start_noise_rad:g}; "
                              "0: the exact stand keyframe)")
+    parser.add_argument("--budget", type=positive(float, "--budget"), metavar="MINUTES",
+                        help="wall-time budget: no generation starts after it (with --generations as the cap)")
     parser.add_argument("--out", help="run directory (default runs/GAIT-OPTIMIZER-OSCILLATOR-sSEED)")
     parser.add_argument("--resume", action="store_true",
                         help="continue the run in --out: its settings come from its run.toml")

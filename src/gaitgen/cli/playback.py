@@ -42,14 +42,17 @@ def velocity(text: str) -> tuple[float, float, float]:
 def cmd_replay(args: argparse.Namespace) -> None:
     from gaitgen.playback.replay import replay, replay_commands, tick_table, video_frames, write_csv
 
-    result = result_of(args, Path(args.result))
+    result = result_of(args, Path(args.result), policy=True)
     video, table, command = args.video, args.csv, args.command
     result.episode(1.0, command)  # a command for a gait that takes none, or outside the box: one line first
+    if table is not None and getattr(result, "kind", "") == "policy":
+        raise UsageError(f"replay --csv tabulates a gait's commands; {result.name} is a trained policy")
     if table is not None:  # one replay gives the metrics, the table and the video
         metrics, traj, commands = replay_commands(result, args.seconds, command)
     else:
         metrics, traj = replay(result, args.seconds, keep_qpos=video is not None, command=command)
-    summary = {"name": result.name, "gait": result.gait.name, "seconds": args.seconds, **metrics.row(0)}
+    summary = {"name": result.name, "gait": result.gait.name, "seconds": args.seconds, **metrics.row(0),
+               "steps_simulated": traj.steps_simulated}
     if command is not None:
         summary["command"] = list(command)
     if args.trials:

@@ -17,7 +17,7 @@ def cmd_robustness(args: argparse.Namespace) -> None:
     from gaitgen.evolve.files import run_lock
     from gaitgen.storage import atomic_write, writable
 
-    result = result_of(args, Path(args.result))  # a bad file is refused before anything runs
+    result = result_of(args, Path(args.result), policy=True)  # a bad file is refused before anything runs
     out = Path(args.out) if args.out else Path("runs") / "robustness" / result.name
     if out.exists() and not out.is_dir():
         raise UsageError(f"--out {out} exists and is not a directory")

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 from typing import Any, Callable
 
 from gaitgen.errors import UsageError
@@ -88,8 +89,14 @@ def nao_only(args: argparse.Namespace, command: str):
     return robot
 
 
-def result_of(args: argparse.Namespace, path):
-    """A result file read with `--robot` as the robot it must be for (if given)."""
+def result_of(args: argparse.Namespace, path, policy: bool = False):
+    """A result file read with `--robot` as the robot it must be for (if given); with `policy`, a
+    trained policy's file (`envs.policy`) too, for the commands that can run one."""
     from gaitgen.results import read_result
 
+    if Path(path).suffix == ".json" and Path(path).is_file():
+        from gaitgen.envs.policy import is_policy, read_policy
+
+        if policy and is_policy(Path(path)):
+            return read_policy(path, getattr(args, "robot", None))
     return read_result(path, getattr(args, "robot", None))

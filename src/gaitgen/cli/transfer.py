@@ -15,7 +15,7 @@ ENGINES = ("pybullet",)
 
 def cmd_transfer(args: argparse.Namespace) -> None:
 
-    result = result_of(args, Path(args.result))  # a bad file is refused before any engine starts
+    result = result_of(args, Path(args.result), policy=True)  # a bad file is refused before any engine starts
     if result.robot.biped.mjcf:
         raise UsageError(f"transfer: PyBullet is built from a robot's link table (the Nao's); {result.robot.biped.name} "
                          f"is an MJCF file (its second engine is the league's server: gaitgen rcss-agent)")
@@ -27,7 +27,7 @@ def cmd_transfer(args: argparse.Namespace) -> None:
                                "engine": args.engine, **transfer(result, args.seconds)}
 
     def human(s: dict[str, Any]) -> None:
-        how = ("the same CPG and feedback, reading each engine's sensors every tick" if result.gait.closed_loop
+        how = ("the same CPG and feedback, reading each engine's sensors every tick" if result.closed_loop
                else "the same open-loop commands in both engines")
         print(f"{s['gait']} ({s['name']}) over {s['seconds']:g} s, {how}")
         print(f"{'engine':<9}  {'speed (m/s)':>11}  {'distance (m)':>12}  {'drift (m)':>9}  {'heading (rad)':>13}  fall")

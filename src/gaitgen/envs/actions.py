@@ -4,8 +4,9 @@ Both action spaces end in `CommandShaper`, the shaping every path uses (the stan
 out over the settle, the joint ranges, the servo's slew limit), so a policy and an evolved gait
 are commanded by the same code:
 
-- `JointTargets` ("joints"): the gait's joints' position targets, [-1, 1] mapped onto each
-  joint's range;
+- `JointTargets` ("joints"): the gait's joints' position targets, the stand pose + 0.5 rad x
+  the action (legged_gym's and MuJoCo Playground's "default pose + scaled action"): a zero action
+  stands, so a policy starts from a robot on its feet;
 - `CpgModulation` ("cpg"): a result's own `GaitController` (its CPG and, for a closed-loop gait,
   its reflexes), the policy scaling the CPG's frequency (one tau a network: it keeps the legs
   locked), each oscillator's amplitude and shifting each offset, CPG-RL style, through the CPG's
@@ -35,6 +36,7 @@ from gaitgen.robots import RobotModel
 FREQUENCY_SCALE = 0.5  # action -1..1: the CPG's frequency x (1 - 0.5 .. 1 + 0.5)
 AMPLITUDE_SCALE = 0.5  # action -1..1: each oscillator's amplitude x (1 - 0.5 .. 1 + 0.5)
 OFFSET_RAD = 0.2  # action -1..1: each oscillator's offset shifted by -0.2 .. +0.2 rad
+JOINT_SCALE_RAD = 0.5  # action -1..1: each joint's target the stand pose's -0.5 .. +0.5 rad (then its range)
 _AFTER_SETTLE = 2**40  # a tick long past any settle: CommandShaper's own blend weight is exactly 1 there
 _STATE_PACKAGES = ("gaitgen.control", "gaitgen.cpg", "gaitgen.envs")
 
@@ -76,19 +78,19 @@ class RowShaper:
 
 
 class JointTargets:
-    """The "joints" action space: a position target a gait joint, [-1, 1] over its range, shaped."""
+    """The "joints" action space: a position target a gait joint, the stand pose + `JOINT_SCALE_RAD` x
+    the action, shaped (the shaper keeps it in the joint's range)."""
 
     keys: tuple[str, ...] = ()
 
     def __init__(self, robot: RobotModel, joint_ids: np.ndarray, rows: int, settle_s: float, ticks: np.ndarray) -> None:
         self.rows, self.size = rows, joint_ids.size
         self.shaper = RowShaper(CommandShaper(robot, joint_ids, rows, settle_s), ticks)
-        low, high = robot.ctrl_low[joint_ids], robot.ctrl_high[joint_ids]
-        self._mid, self._half = (low + high) / 2, (high - low) / 2
-        self.targets = np.tile(self._mid, (rows, 1))
+        self._stand = robot.stand_ctrl[joint_ids]
+        self.targets = np.tile(self._stand, (rows, 1))
 
     def act(self, actions: np.ndarray) -> None:
-        self.targets = self._mid + self._half * np.clip(actions, -1.0, 1.0)
+        self.targets = self._stand + JOINT_SCALE_RAD * np.clip(actions, -1.0, 1.0)
 
     def observed(self) -> np.ndarray:
         return np.empty((self.rows, 0))

@@ -21,7 +21,7 @@ from gaitgen.envs.physics import TickPhysics, observed_model
 from gaitgen.envs.reward import EpisodeScore
 from gaitgen.gaits import Gait, load_gait
 from gaitgen.results import Result, read_result
-from gaitgen.robots import load
+from gaitgen.robots import RobotModel, load
 from gaitgen.sensing.keys import sensor_keys
 from gaitgen.sensing.state import StateSensors, columns
 from gaitgen.sim.evaluate import gait_worlds
@@ -34,10 +34,11 @@ ACTIONS = ("joints", "cpg")
 BOUNDS = {"Position": 2 * np.pi, "FSR": 1e4, "Angle": np.pi, "Gyroscope": 1e3, "Accelerometer": 1e5, "CPG": 10.0}
 
 
-def _bound(key: str) -> tuple[float, float]:
-    for word, bound in BOUNDS.items():
+def bound(key: str) -> tuple[float, float]:
+    """The (low, high) an observation under `key` is clipped to."""
+    for word, limit in BOUNDS.items():
         if f"/{word}" in key:
-            return (0.0 if word == "FSR" else -bound), bound
+            return (0.0 if word == "FSR" else -limit), limit
     raise KeyError(key)
 
 
@@ -56,12 +57,42 @@ class Setup:
     start_noise_rad: float = 0.0  # every reset's hinge angles off by N(0, this), as training's starts
     heading_weight: float | None = None  # default: the gait's
     drift_weight: float | None = None  # default: the gait's
+    accelerometer: bool = True  # observed; False: only what every closed loop reads (a policy replay and
+    # robustness can run, `envs.policy`)
 
     def check(self) -> None:
         if self.action not in ACTIONS:
             raise ValueError(f"action must be one of {', '.join(ACTIONS)}, got {self.action!r}")
         if self.worlds < 1 or not self.episode_s > 0 or self.start_noise_rad < 0:
             raise ValueError("worlds must be >= 1, episode_s > 0 and start_noise_rad >= 0")
+
+
+def resolve(setup: Setup, robot: RobotModel) -> tuple[Gait, Result | None, EpisodeConfig, Task]:
+    """What a setup runs on `robot`: the gait, the result a "cpg" policy modulates, the timeline and the Task."""
+    setup.check()
+    result = read_result(setup.result or setup.gait, robot=setup.robot) if setup.action == "cpg" else None
+    gait = result.gait if result else load_gait(setup.gait, robot)
+    if gait.command is not None or (result and gait.sprint):
+        raise ValueError(f"gait {gait.name}: a walk engine or a [sprint] schedule has no environment yet")
+    settle = setup.settle_s if setup.settle_s is not None else (result.settle_s if result else EpisodeConfig.settle_s)
+    config = EpisodeConfig(episode_s=setup.episode_s, settle_s=settle)
+    weights = {"heading_weight": setup.heading_weight, "drift_weight": setup.drift_weight}
+    task = dataclasses.replace(Task.for_gait(robot, gait), **{k: v for k, v in weights.items() if v is not None})
+    return gait, result, config, task
+
+
+def observation_keys(setup: Setup, robot: RobotModel, gait: Gait) -> tuple[str, ...]:
+    """What a setup observes: the robot's readings (`sensor_keys`) and, for "cpg", its CPG's state (x, v)."""
+    cpg = [f"gaitgen/CPG/{j}/{part}" for part in ("X", "V") for j in gait.joints] if setup.action == "cpg" else []
+    return sensor_keys(robot, accelerometer=setup.accelerometer) + tuple(cpg)
+
+
+def action_controller(robot: RobotModel, gait: Gait, result: Result | None, config: EpisodeConfig, rows: int,
+                      ticks: np.ndarray) -> JointTargets | CpgModulation:
+    """The controller a policy's actions drive: joint targets, or the modulated CPG of `result`."""
+    if result is None:
+        return JointTargets(robot, robot.joint_ids(gait.joints), rows, config.settle_s, ticks)
+    return CpgModulation(result.controller(robot, config, rows), ticks)
 
 
 class WalkBatch:
@@ -71,22 +102,8 @@ class WalkBatch:
         setup.check()
         self.setup, self.rows = setup, rows
         robot = self.robot = load(setup.robot)
-        self.result: Result | None = None
-        if setup.action == "cpg":
-            self.result = read_result(setup.result or setup.gait, robot=setup.robot)
-            gait = self.result.gait
-        else:
-            gait = load_gait(setup.gait, robot)
-        self.gait: Gait = gait
-        if gait.command is not None or (setup.action == "cpg" and gait.sprint):
-            raise ValueError(f"gait {gait.name}: a walk engine or a [sprint] schedule has no environment yet")
-        settle = setup.settle_s if setup.settle_s is not None else (
-            self.result.settle_s if self.result else EpisodeConfig.settle_s)
-        self.config = EpisodeConfig(episode_s=setup.episode_s, settle_s=settle)
+        self.gait, self.result, self.config, self.task = resolve(setup, robot)
         self.ticks_per_episode = self.config.ticks(robot)
-        weights = {"heading_weight": setup.heading_weight, "drift_weight": setup.drift_weight}
-        weights = {k: v for k, v in weights.items() if v is not None}
-        self.task = dataclasses.replace(Task.for_gait(robot, gait), **weights)
         self.ticks = np.zeros(rows, dtype=int)  # each row's tick in its episode (shared with the controller)
         self.controller, self._twin = self._controller(self.ticks), self._controller(np.zeros(rows, dtype=int))
         self.global_tick = 0  # the controller's tick: > 0 after the first call (its rows restart on their own)
@@ -100,9 +117,8 @@ class WalkBatch:
         self._accel = int(model.sensor("accelerometer").adr[0]) + np.arange(3)
         self._observed = columns(self.sensors.keys, sensor_keys(robot, accelerometer=False))
         self._wanted = columns(self.sensors.keys, self.controller.keys)
-        cpg = [f"gaitgen/CPG/{j}/{part}" for part in ("X", "V") for j in gait.joints] if self.result else []
-        self.observation_keys = sensor_keys(robot) + tuple(cpg)
-        bounds = np.array([_bound(k) for k in self.observation_keys])
+        self.observation_keys = observation_keys(setup, robot, self.gait)
+        bounds = np.array([bound(k) for k in self.observation_keys])
         self.low, self.high = bounds[:, 0], bounds[:, 1]
         self.action_size = self.controller.size
         self.readings = np.zeros((rows, len(self.sensors.keys)))  # the next tick's readings, state_keys order
@@ -114,10 +130,7 @@ class WalkBatch:
         self._at_rest: dict[int, np.ndarray] = {}  # a world's first readings from the exact keyframe
 
     def _controller(self, ticks: np.ndarray) -> JointTargets | CpgModulation:
-        robot = self.robot
-        if self.result is None:
-            return JointTargets(robot, robot.joint_ids(self.gait.joints), self.rows, self.config.settle_s, ticks)
-        return CpgModulation(self.result.controller(robot, self.config, self.rows), ticks)
+        return action_controller(self.robot, self.gait, self.result, self.config, self.rows, ticks)
 
     def close(self) -> None:
         self.physics.close()
@@ -169,7 +182,8 @@ class WalkBatch:
 
     def observe(self, rows: np.ndarray) -> np.ndarray:
         """The observations of rows (rows, keys), float32: `observation_keys`' values."""
-        parts = [self.readings[rows][:, self._observed], self.physics.sensordata[rows][:, self._accel],
+        accel = self._accel if self.setup.accelerometer else self._accel[:0]
+        parts = [self.readings[rows][:, self._observed], self.physics.sensordata[rows][:, accel],
                  self.controller.observed()[rows]]
         return np.clip(np.concatenate(parts, axis=1), self.low, self.high).astype(np.float32)
 

@@ -12,6 +12,10 @@ or truncated) ignores its action, resets it and returns its first observation, w
 and terminated = truncated = False. `info["fitness"]` (mask `info["_fitness"]`) is the ended
 episodes' return, which is their `Task.score` fitness.
 
+With `autoreset_mode=AutoresetMode.SAME_STEP` (what stable-baselines3's vector environments do, `envs.sb3`)
+an ended sub-environment restarts in the step it ended: its observation is the new episode's first,
+the last one is `info["final_obs"]` (mask `info["_final_obs"]`).
+
 Seeding as `SyncVectorEnv`: `reset(seed=s)` seeds sub-environment i with s + i (or the list's
 i-th seed), so sub-environment 0 steps exactly as `WalkEnv` reset with s.
 """
@@ -35,11 +39,15 @@ class WalkVectorEnv(VectorEnv):
     def __init__(self, num_envs: int = 8, robot: str = "nao-h25", gait: str = "frontal", action: str = "joints",
                  episode_s: float = 10.0, worlds: int = 1, result: str | None = None, settle_s: float | None = None,
                  start_noise_rad: float = 0.0, heading_weight: float | None = None,
-                 drift_weight: float | None = None, threads: int = 2) -> None:
+                 drift_weight: float | None = None, accelerometer: bool = True, threads: int = 2,
+                 autoreset_mode: AutoresetMode = AutoresetMode.NEXT_STEP) -> None:
         if num_envs < 1:
             raise ValueError(f"num_envs must be >= 1, got {num_envs}")
+        if autoreset_mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
+            raise ValueError(f"autoreset_mode must be NEXT_STEP or SAME_STEP, got {autoreset_mode}")
+        self.metadata = {**self.metadata, "autoreset_mode": autoreset_mode}
         setup = Setup(robot, gait, action, episode_s, worlds, result, settle_s, start_noise_rad, heading_weight,
-                      drift_weight)
+                      drift_weight, accelerometer)
         self.batch = WalkBatch(setup, rows=num_envs, threads=threads)
         self.num_envs = num_envs
         self.observation_keys = self.batch.observation_keys
@@ -86,8 +94,15 @@ class WalkVectorEnv(VectorEnv):
             rows = np.flatnonzero(ended)
             obs[rows] = batch.restart(rows, [self._rngs[r] for r in rows])
         self._ended = terminated | truncated
+        if not self._ended.any():
+            return obs, rewards, terminated, truncated, {}
         info = {"fitness": np.where(self._ended, batch.score.potential, 0.0), "_fitness": self._ended.copy()}
-        return obs, rewards, terminated, truncated, info if self._ended.any() else {}
+        if self.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP:
+            rows = np.flatnonzero(self._ended)
+            info["final_obs"], info["_final_obs"] = obs.copy(), self._ended.copy()
+            obs[rows] = batch.restart(rows, [self._rngs[r] for r in rows])
+            self._ended[:] = False
+        return obs, rewards, terminated, truncated, info
 
     def close_extras(self, **kwargs) -> None:
         self.batch.close()

@@ -37,6 +37,7 @@ class RunConfig:
     validate_s: float = 30.0
     worlds: int | None = None  # None: the gait's [worlds] count (1: the nominal world only)
     start_noise_rad: float = 1e-4  # each generation's episodes start with joint angles off by N(0, this); 0: exact
+    budget_s: float | None = None  # wall time: no generation starts after this much (a fixed-budget comparison)
 
     def check(self) -> None:
         biped(self.robot)  # an unknown robot, or a role map with a mistake: one line
@@ -58,6 +59,8 @@ class RunConfig:
             raise UsageError(f"--worlds must be >= 1, got {self.worlds}")
         if not 0 <= self.start_noise_rad <= 0.01:
             raise UsageError(f"--start-noise must be in [0, 0.01] rad, got {self.start_noise_rad}")
+        if self.budget_s is not None and not self.budget_s > 0:
+            raise UsageError(f"--budget must be > 0 minutes, got {self.budget_s / 60:g}")
         if not self.validate_s > 0:
             raise UsageError(f"--validate must be > 0 seconds, got {self.validate_s}")
 

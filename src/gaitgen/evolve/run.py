@@ -111,9 +111,12 @@ def _generations(config: RunConfig, gait: Gait, genome: Genome, episode: Episode
     history: list[dict[str, Any]] = state["history"]
     archive: list[dict[str, Any]] = state["archive"]
     evaluations = int(state["evaluations"])
+    steps = int(history[-1].get("steps_simulated", 0)) if history else 0  # before this process (a resumed run)
     clock = time.perf_counter() - float(state["wall_s"])
     plotted = -np.inf
     for generation in range(done, config.generations):
+        if config.budget_s is not None and time.perf_counter() - clock >= config.budget_s:
+            break  # the wall-time budget is spent: the run ends as if this were its last generation
         started = time.perf_counter()
         genes = optimizer.ask()
         evaluator.worlds = generation_worlds(config, gait, generation)
@@ -140,6 +143,7 @@ def _generations(config: RunConfig, gait: Gait, genome: Genome, episode: Episode
             "failed": len(failures),
             "failure": failures[0] if failures else "",
             "wall_s": round(time.perf_counter() - clock, 3),
+            "steps_simulated": steps + evaluator.steps_simulated,  # physics steps so far, validations included
         })
         write_checkpoint(out / "checkpoint", {
             "config": resume_view(config), "generation": generation + 1,
@@ -149,7 +153,7 @@ def _generations(config: RunConfig, gait: Gait, genome: Genome, episode: Episode
         write_csv(out / "history.csv", history)
         champion = _write_best(config, gait, genome, episode, archive, out,
                                checker(evaluator, config.seed, config.validate_s, final=False), evaluator)
-        if time.perf_counter() - plotted >= PLOT_EVERY_S or generation + 1 == config.generations:
+        if time.perf_counter() - plotted >= PLOT_EVERY_S:
             _plot(history, out / "plots" / "fitness.png", config)
             plotted = time.perf_counter()
         if report:
@@ -161,7 +165,7 @@ def _generations(config: RunConfig, gait: Gait, genome: Genome, episode: Episode
     # the final choice: the checks of every generation and the long episode (`evolve/champion.py`)
     champion = _write_best(config, gait, genome, episode, archive, out,
                            checker(evaluator, config.seed, config.validate_s, final=True), evaluator)
-    if done == config.generations:
+    if history:  # the finished curve (the last generation, or where the budget ended the run)
         _plot(history, out / "plots" / "fitness.png", config)
     validation = champion["nominal"]  # the result file's: from the exact keyframe
     return {
@@ -177,7 +181,7 @@ def _generations(config: RunConfig, gait: Gait, genome: Genome, episode: Episode
         "trials": reported_trials(champion),
         "long_episode": champion.get("long"),
         "holdout_fitness": champion.get("holdout"),
-        "generations": config.generations,
+        "generations": len(history),
         "evaluations": evaluations,
         "wall_s": time.perf_counter() - clock,
         "out": str(out),

@@ -14,6 +14,7 @@ from gaitgen.experiments import (
     frontal_study,
     oscillator,
     oscillator_selection,
+    rl_vs_evolution,
     seeds,
     sprint,
 )
@@ -21,7 +22,7 @@ from gaitgen.experiments.base import Experiment
 
 EXPERIMENTS: tuple[Experiment, ...] = tuple(
     module.EXPERIMENT for module in (oscillator, coupling, arm_sync, sprint, oscillator_selection, frontal_study,
-                                      seeds, course)
+                                      seeds, course, rl_vs_evolution)
 )
 
 

@@ -9,17 +9,24 @@ import numpy as np
 
 from gaitgen.results import Result
 from gaitgen.sensing.posture import heading
+from gaitgen.sim.engine import closed_loop
 from gaitgen.sim.evaluate import Evaluator
 from gaitgen.sim.render import frame_stride
 from gaitgen.sim.task import Metrics
 from gaitgen.sim.trajectories import Trajectories
-from gaitgen.sim.trials import summary
+from gaitgen.sim.trials import summary, trial_worlds
+from gaitgen.sim.worlds import simulate
 from gaitgen.storage import atomic_write
 
 
 def replay(result: Result, seconds: float, keep_qpos: bool = False, command=None) -> tuple[Metrics, Trajectories]:
     """Metrics (and the trajectories) of the result's gait over `seconds` of episode (a walk engine on its
-    validation schedule, or on one `command` throughout)."""
+    validation schedule, or on one `command` throughout). A trained policy (`envs.policy`) runs its
+    controller in the closed loop; `Trajectories.steps_simulated` is the budget either spent."""
+    if getattr(result, "kind", "") == "policy":
+        config, task = result.episode(seconds, command), result.task(result.robot)
+        traj = closed_loop(result.robot, result.controller(result.robot, config), config, task, keep_qpos=keep_qpos)
+        return task.score(traj), traj
     evaluator = Evaluator(result.robot, result.gait, result.oscillator, result.episode(seconds, command), workers=1)
     try:
         traj = evaluator.trajectories(result.genes[None], keep_qpos=keep_qpos)
@@ -32,6 +39,11 @@ def replay_trials(result: Result, seconds: float, count: int, seed: int, workers
     """The result from `count` perturbed starts over `seconds` (`sim.trials`: joint angles + N(0, 1e-4
     rad) drawn from (seed, k), the last with the solver's warm start kept): survived, and the median
     and minimum of speed, yaw rate and fitness."""
+    if getattr(result, "kind", "") == "policy":
+        config, task, robot = result.episode(seconds, command), result.task(result.robot), result.robot
+        traj = simulate(robot, list(trial_worlds(count, [seed])), config, task, workers=workers,
+                        controllers=lambda rows: result.controller(robot, config, len(rows)))
+        return {**summary(task.score(traj)), "trial_seed": seed}
     evaluator = Evaluator(result.robot, result.gait, result.oscillator, result.episode(seconds, command), workers=workers)
     try:
         return {**summary(evaluator.trials(result.genes, seconds, count, [seed])), "trial_seed": seed}

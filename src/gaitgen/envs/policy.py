@@ -1,0 +1,165 @@
+"""A trained policy as a result: its file, and a `Controller` that replay, robustness and transfer drive.
+
+A policy file (`policy.json`) is the environment's `Setup` the policy was trained on, the
+stable-baselines3 model beside it (`policy.zip`, the file `model.save` writes) and how much it
+cost (simulated steps, wall time). `read_policy` gives a `PolicyResult`, which answers what the
+yardsticks ask of a `results.Result` (robot, gait, Task, episode, `controller`), so a PPO walk is
+replayed, pushed, tilted and moved to PyBullet by the same code, in the same 227 cases, as an
+evolved CPG.
+
+`PolicyController` is the policy behind the `Controller` interface: each tick it builds the
+observation the environment would (the readings under their keys, for "cpg" the CPG's state,
+clipped alike), asks the policy for its deterministic action and drives the same action
+controller (`envs.actions`). The closed loop reads no accelerometer (it needs another dynamics
+pass), so only a policy trained with `accelerometer=False` runs outside the environment.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from gaitgen import __version__
+from gaitgen.control.timeline import EpisodeConfig
+from gaitgen.envs.batch import Setup, action_controller, bound, observation_keys, resolve
+from gaitgen.errors import UsageError
+from gaitgen.gaits import Gait
+from gaitgen.results import Result, checked_robot, versions
+from gaitgen.robots import RobotModel, robot_names
+from gaitgen.sensing.keys import sensor_keys
+from gaitgen.sensing.state import columns
+from gaitgen.sim.task import Task
+from gaitgen.storage import atomic_write
+
+POLICY_FORMAT = 1
+ALGORITHMS = ("PPO", "SAC", "TD3", "A2C")  # stable-baselines3's continuous-action algorithms
+Predict = Callable[[np.ndarray], np.ndarray]  # observations (rows, keys) -> actions (rows, size)
+
+
+class PolicyController:
+    """A policy as a `Controller` of `rows` robots started together (the closed loop's episodes)."""
+
+    def __init__(self, setup: Setup, robot: RobotModel, gait: Gait, result: Result | None, config: EpisodeConfig,
+                 rows: int, predict: Predict) -> None:
+        self.rows, self.predict = rows, predict
+        self._ticks = np.zeros(rows, dtype=int)
+        self.inner = action_controller(robot, gait, result, config, rows, self._ticks)
+        observed = sensor_keys(robot, accelerometer=False)
+        self.keys = observed + tuple(k for k in self.inner.keys if k not in observed)
+        self._observed, self._inner = columns(self.keys, observed), columns(self.keys, self.inner.keys)
+        keys = observation_keys(setup, robot, gait)
+        limits = np.array([bound(k) for k in keys])
+        self._low, self._high = limits[:, 0], limits[:, 1]
+
+    def observation(self, readings: np.ndarray) -> np.ndarray:
+        parts = [readings[:, self._observed], self.inner.observed()]
+        return np.clip(np.concatenate(parts, axis=1), self._low, self._high).astype(np.float32)
+
+    def __call__(self, tick: int, readings: np.ndarray | None) -> np.ndarray:
+        readings = np.asarray(readings, dtype=float)
+        self._ticks[:] = tick
+        self.inner.act(np.asarray(self.predict(self.observation(readings)), dtype=float))
+        return self.inner(tick, readings[:, self._inner] if self._inner.size else None)
+
+    def stop(self) -> float:
+        return self.inner.stop()
+
+
+@dataclass(frozen=True)
+class PolicyResult:
+    """A policy file made usable: what the yardsticks ask of a `Result`, and the trained model."""
+
+    path: Path
+    data: dict[str, Any]
+    setup: Setup
+    robot: RobotModel
+    gait: Gait
+    base: Result | None  # the result a "cpg" policy modulates
+    predict: Predict
+    closed_loop = True  # it reads the sensors every tick
+    walk_command = None
+    kind = "policy"
+
+    @property
+    def name(self) -> str:
+        return self.path.stem if self.path.stem != "policy" else self.path.parent.name
+
+    @property
+    def settle_s(self) -> float:
+        return resolve(self.setup, self.robot)[2].settle_s
+
+    def episode(self, seconds: float, command=None) -> EpisodeConfig:
+        if command is not None:
+            raise UsageError(f"policy {self.name} takes no command")
+        return EpisodeConfig(episode_s=seconds, settle_s=self.settle_s)
+
+    def task(self, robot: RobotModel) -> Task:
+        return resolve(self.setup, robot)[3]
+
+    def controller(self, robot: RobotModel, config: EpisodeConfig, rows: int = 1) -> PolicyController:
+        return PolicyController(self.setup, robot, self.gait, self.base, config, rows, self.predict)
+
+
+def is_policy(path: Path) -> bool:
+    """Whether `path` is a policy file (a JSON object with `policy_format`), not a result."""
+    try:
+        data = json.loads(Path(path).read_text())
+    except (OSError, ValueError):
+        return False
+    return isinstance(data, dict) and "policy_format" in data
+
+
+def write_policy(path: Path, model: Any, setup: Setup, robot: RobotModel, extra: dict[str, Any]) -> None:
+    """`path` (policy.json) and the model beside it (same stem, .zip); the JSON last, so a file that
+    exists names a complete model."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    zip_path = path.with_suffix(".zip")
+    partial = zip_path.with_name(zip_path.stem + ".partial.zip")
+    model.save(str(partial))
+    partial.replace(zip_path)
+    data = {"policy_format": POLICY_FORMAT, "gaitgen_version": __version__, "versions": versions(),
+            "algorithm": type(model).__name__, "model": zip_path.name, "robot": robot.biped.name,
+            **({"robot_digest": robot.biped.digest} if robot.biped.digest else {}),
+            **({"robot_file": robot.key} if robot.key and robot.key not in robot_names() else {}),
+            "setup": dataclasses.asdict(setup), **extra}
+    atomic_write(path, (json.dumps(data, indent=2) + "\n").encode())
+
+
+def read_policy(path: Path | str, robot: str | None = None) -> PolicyResult:
+    """A policy file, checked (its robot as a result's, its setup, its model), ready to run."""
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError) as error:
+        raise UsageError(f"policy file {path} cannot be read ({error})") from None
+    if not isinstance(data, dict) or data.get("policy_format") != POLICY_FORMAT:
+        raise UsageError(f"policy file {path} is not a gaitgen policy of format {POLICY_FORMAT}")
+    model_robot = checked_robot(path, data, robot)
+    try:
+        setup = Setup(**data["setup"])
+        gait, base, _, _ = resolve(setup, model_robot)
+    except (KeyError, TypeError, ValueError) as error:
+        raise UsageError(f"policy file {path}: bad setup ({error})") from None
+    if setup.accelerometer:
+        raise UsageError(f"policy file {path} observes the accelerometer, which replay, robustness and transfer "
+                         "do not read: train it with accelerometer=False")
+    algorithm, model_path = data.get("algorithm"), path.parent / str(data.get("model", ""))
+    if algorithm not in ALGORITHMS:
+        raise UsageError(f"policy file {path}: unknown algorithm {algorithm!r} (known: {', '.join(ALGORITHMS)})")
+    if not model_path.is_file():
+        raise UsageError(f"policy file {path}: its model {model_path} is missing")
+    try:
+        import stable_baselines3
+    except ImportError:
+        raise UsageError("a policy needs the rl extra: pip install 'gaitgen[rl]'") from None
+    model = getattr(stable_baselines3, algorithm).load(str(model_path), device="cpu")
+    if base is not None:
+        data = {**data, "parameters": {"tau": base.tau}}  # the CPG's period: where robustness pushes
+    return PolicyResult(path, data, setup, model_robot, gait, base,
+                        lambda obs: model.predict(obs, deterministic=True)[0])
