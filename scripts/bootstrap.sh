@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Set up (or reuse) .venv at the repository root with gaitgen installed editable.
 #   scripts/bootstrap.sh          the tool
-#   scripts/bootstrap.sh --test   the tool and what the tests need (pytest, Ray, qi, PyBullet, RoboCup's rcssservermj)
+#   scripts/bootstrap.sh --test   the tool and what the tests need (pytest, Ray, qi, PyBullet, PPO, RoboCup's rcssservermj)
 # Versions come from constraints.txt (the ones the shipped results and documented figures were made with).
 # Debian packages (headless EGL rendering) are installed only when missing. Safe to run again: it only does what is not done yet.
 set -euo pipefail
@@ -29,7 +29,7 @@ if [ ! -x .venv/bin/python ]; then
 fi
 stamp=.venv/.gaitgen-installed
 extras=""
-[ "$want_tests" = "--test" ] && extras="[test,ray,nao,pybullet]"
+[ "$want_tests" = "--test" ] && extras="[test,ray,nao,pybullet,rl]"
 if [ ! -f "$stamp$extras" ] || [ pyproject.toml -nt "$stamp$extras" ] || [ constraints.txt -nt "$stamp$extras" ]; then
   echo "bootstrap: installing gaitgen$extras into .venv" >&2
   .venv/bin/python -m pip install -q --disable-pip-version-check --upgrade pip 2>/dev/null || true

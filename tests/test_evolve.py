@@ -92,6 +92,16 @@ def _result_file(tmp_path: Path, capsys) -> Path:
     return out / "best.json"
 
 
+def test_a_wall_time_budget_ends_the_run_at_a_generation(tmp_path, capsys):
+    """--budget: no generation starts after it; the run ends as a finished one (its champion, its plot)."""
+    out = tmp_path / "budget"
+    summary = run(["evolve", "frontal", "--generations", "50", "--budget", "0.0001", "--seed", "3", *TINY,
+                   "--out", str(out), "--json"], capsys)
+    assert summary["generations"] == 1 and (out / "best.json").is_file() and (out / "plots" / "fitness.png").is_file()
+    rows = list(csv.DictReader((out / "history.csv").open()))
+    assert len(rows) == 1 and int(rows[0]["steps_simulated"]) > 8 * 200  # 8 episodes of 2.5 s, 10 ms ticks
+
+
 @pytest.mark.parametrize(
     "argv,needle",
     [
@@ -100,6 +110,7 @@ def _result_file(tmp_path: Path, capsys) -> Path:
         (["evolve", "frontal", "--generations", "0"], "--generations"),
         (["evolve", "frontal", "--oscillator", "vanderpol"], "--oscillator"),
         (["evolve", "frontal", "--optimizer", "pso"], "--optimizer"),
+        (["evolve", "frontal", "--budget", "0"], "--budget"),
         (["evolve", "frontal", "--resume", "--out", "nothing-here"], "checkpoint"),
         (["evolve", "missing.toml"], "missing.toml"),
         (["replay", "absent.json"], "absent.json"),

@@ -30,7 +30,7 @@ from gaitgen.envs.batch import Setup, action_controller, bound, observation_keys
 from gaitgen.errors import UsageError
 from gaitgen.gaits import Gait
 from gaitgen.results import Result, checked_robot, versions
-from gaitgen.robots import RobotModel, robot_names
+from gaitgen.robots import RobotModel, load, robot_names
 from gaitgen.sensing.keys import sensor_keys
 from gaitgen.sensing.state import columns
 from gaitgen.sim.task import Task
@@ -55,6 +55,7 @@ class PolicyController:
         keys = observation_keys(setup, robot, gait)
         limits = np.array([bound(k) for k in keys])
         self._low, self._high = limits[:, 0], limits[:, 1]
+        self.observation_size = len(keys)
 
     def observation(self, readings: np.ndarray) -> np.ndarray:
         parts = [readings[:, self._observed], self.inner.observed()]
@@ -144,8 +145,11 @@ def read_policy(path: Path | str, robot: str | None = None) -> PolicyResult:
     try:
         setup = Setup(**data["setup"])
         gait, base, _, _ = resolve(setup, model_robot)
-    except (KeyError, TypeError, ValueError) as error:
+    except (KeyError, TypeError, ValueError, UsageError) as error:
         raise UsageError(f"policy file {path}: bad setup ({error})") from None
+    if load(setup.robot).biped.name != model_robot.biped.name:
+        raise UsageError(f"policy file {path}: its setup is for robot {setup.robot}, the file names "
+                         f"{model_robot.biped.name}")
     if setup.accelerometer:
         raise UsageError(f"policy file {path} observes the accelerometer, which replay, robustness and transfer "
                          "do not read: train it with accelerometer=False")
@@ -159,6 +163,12 @@ def read_policy(path: Path | str, robot: str | None = None) -> PolicyResult:
     except ImportError:
         raise UsageError("a policy needs the rl extra: pip install 'gaitgen[rl]'") from None
     model = getattr(stable_baselines3, algorithm).load(str(model_path), device="cpu")
+    config = resolve(setup, model_robot)[2]
+    probe = PolicyController(setup, model_robot, gait, base, config, 1, lambda obs: obs)
+    sizes = (probe.observation_size, probe.inner.size)
+    if (model.observation_space.shape, model.action_space.shape) != ((sizes[0],), (sizes[1],)):
+        raise UsageError(f"policy file {path}: its model takes {model.observation_space.shape} observations and "
+                         f"gives {model.action_space.shape} actions, its setup {sizes[0]} and {sizes[1]}")
     if base is not None:
         data = {**data, "parameters": {"tau": base.tau}}  # the CPG's period: where robustness pushes
     return PolicyResult(path, data, setup, model_robot, gait, base,

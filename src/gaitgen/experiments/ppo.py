@@ -55,7 +55,8 @@ def train(setup: Setup, seed: int, budget_s: float, out: Path, envs: int = 64, m
     if len(progress["snapshots"]) > 1 and last.is_file():
         model = PPO.load(str(last), env=venv, device="cpu")
     else:
-        model = PPO("MlpPolicy", venv, seed=seed, device="cpu", policy_kwargs=POLICY_KWARGS, **PPO_SETTINGS)
+        settings = {**PPO_SETTINGS, "batch_size": min(PPO_SETTINGS["batch_size"], PPO_SETTINGS["n_steps"] * envs)}
+        model = PPO("MlpPolicy", venv, seed=seed, device="cpu", policy_kwargs=POLICY_KWARGS, **settings)
     robot = load(setup.robot)
     spent_wall, spent_steps = float(progress["wall_s"]), int(progress["steps"])
     every = budget_s / marks

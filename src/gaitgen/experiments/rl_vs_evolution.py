@@ -34,7 +34,9 @@ from gaitgen.options import positive, within
 from gaitgen.storage import atomic_write
 
 METHODS = ("cma", "ppo-joints", "ppo-cpg")
-COLUMNS = ("method", "seed", "mark", "wall_s", "steps_simulated", "speed_mps", "fell", "best_speed_mps")
+COLUMNS = ("method", "seed", "mark", "wall_s", "steps_simulated", "speed_mps", "fell", "best_speed_mps",
+           "trials_survived")
+TRIALS = 4  # perturbed starts (joint angles + N(0, 1e-4 rad)) each run's best walk is run from
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -111,25 +113,34 @@ def _ppo(args: argparse.Namespace, method: str, seed: int, budget_s: float, out:
 
 
 def _scored(method: str, seed: int, marks: list[dict[str, Any]], seconds: float) -> list[dict[str, Any]]:
-    """Each mark's walk replayed over `seconds` from the keyframe; the best speed without a fall so far."""
-    from gaitgen.envs.policy import read_policy
-    from gaitgen.playback.replay import replay
-    from gaitgen.results import read_result
+    """Each mark's walk replayed over `seconds` from the keyframe; the best speed without a fall so far.
+    The best walk is run again from `TRIALS` perturbed starts (no knife edges): its last row says how many
+    it survived."""
+    from gaitgen.playback.replay import replay, replay_trials
 
-    rows, best, result = [], 0.0, None
+    rows, best, best_walk = [], 0.0, None
     for mark in marks:
-        if "policy" in mark:
-            walk = read_policy(mark["policy"])
-        else:
-            result = result or read_result(mark["out"] / "best.json")
-            walk = dataclasses.replace(result, genes=np.asarray(mark["genes"]))
+        walk = _walk(mark)
         metrics = replay(walk, seconds)[0].row(0)
         fell = bool(metrics["fell"] or metrics["failure"] is not None)
-        best = max(best, 0.0 if fell else float(metrics["speed_mps"]))
+        if not fell and float(metrics["speed_mps"]) > best:
+            best, best_walk = float(metrics["speed_mps"]), walk
         rows.append({"method": method, "seed": seed, "mark": mark["mark"], "wall_s": float(mark["wall_s"]),
                      "steps_simulated": int(mark["steps_simulated"]), "speed_mps": float(metrics["speed_mps"]),
-                     "fell": fell, "best_speed_mps": best})
+                     "fell": fell, "best_speed_mps": best, "trials_survived": ""})
+    if rows:
+        rows[-1]["trials_survived"] = replay_trials(best_walk, seconds, TRIALS, 1)["survived"] if best_walk else 0
     return rows
+
+
+def _walk(mark: dict[str, Any]):
+    """A mark's walk: a policy snapshot, or the evolve run's result with the champion's genes then."""
+    from gaitgen.envs.policy import read_policy
+    from gaitgen.results import read_result
+
+    if "policy" in mark:
+        return read_policy(mark["policy"])
+    return dataclasses.replace(read_result(mark["out"] / "best.json"), genes=np.asarray(mark["genes"]))
 
 
 def _table(rows: list[dict[str, Any]], methods: list[str]) -> dict[str, Any]:
@@ -140,6 +151,8 @@ def _table(rows: list[dict[str, Any]], methods: list[str]) -> dict[str, Any]:
                   for s in sorted({r["seed"] for r in rows if r["method"] == method})]
         speeds = np.array([r["best_speed_mps"] for r in finals])
         table[method] = {"best_speed_median_mps": float(np.median(speeds)), "best_speed_min_mps": float(speeds.min()),
+                         "best_walk_trials_survived": [int(r["trials_survived"]) for r in finals],
+                         "trials": TRIALS,
                          "steps_median": float(np.median([r["steps_simulated"] for r in finals])),
                          "wall_median_s": float(np.median([r["wall_s"] for r in finals])),
                          "per_seed_mps": [float(v) for v in speeds]}
