@@ -38,6 +38,9 @@ from gaitgen.sim.render import VIDEO_FPS, frame_stride, frames, save_video
 CALLS_KEY = "gaitgen/Calls"
 TIMING_KEY = "gaitgen/Timing"
 WAKE_S, REST_S = 1.0, 1.5
+# rest() holds the crouch, stiff, this long before it goes limp: whatever motion the robot came in with
+# (a soft stop ends at any phase of the gait) dies out first, so the limp crouch does not tip
+REST_HOLD_S = 0.5
 
 
 def _failed(message: str) -> Any:
@@ -94,7 +97,11 @@ class ALMotion(_Service):
                     sim.set_stiffness(motors, np.zeros(len(motors)))
                 done()
 
-            sim.pose_task(sim.crouch, REST_S, limp)
+            def hold():
+                with sim.lock:
+                    sim.pose_task(sim.crouch, REST_HOLD_S, limp)
+
+            sim.pose_task(sim.crouch, REST_S, hold)
 
         return self._blocking("rest", start)
 
