@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from gaitgen.cli import main
+from gaitgen.errors import UsageError
 from gaitgen.gaits import load_gait
 from gaitgen.robots import biped, load, robot_names
 
@@ -83,6 +84,39 @@ def test_a_users_robot_is_a_role_map_beside_its_mjcf(user_robot: Path, capsys) -
     assert json.loads(capsys.readouterr().out)["robot"] == "mybot"
     assert main(["stand", "--robot", str(user_robot / "robot.xml"), "--seconds", "2", "--json"]) == 0  # the map beside it
     assert not json.loads(capsys.readouterr().out)["fell"]
+
+
+def test_a_joint_that_bends_the_other_way_is_mapped_with_sign_minus_one(user_robot: Path, tmp_path: Path) -> None:
+    """The K1's left knee with its axis reversed in the file, mapped with sign -1: gaitgen reverses it
+    back, so the robot is the same one, number for number (a gait's episode gives the same states)."""
+    from gaitgen.control.timeline import EpisodeConfig
+    from gaitgen.sim.evaluate import Evaluator
+
+    flipped = tmp_path / "flipped"
+    shutil.copytree(user_robot, flipped)
+    xml = (flipped / "robot.xml").read_text()
+    knee = 'name="Left_Knee_Pitch" axis="0 1 0" range="0 2.23"'
+    assert knee in xml
+    (flipped / "robot.xml").write_text(xml.replace(knee, 'name="Left_Knee_Pitch" axis="0 -1 0" range="-2.23 0"'))
+    toml = (flipped / "robot.toml").read_text()
+    (flipped / "robot.toml").write_text(toml.replace('left_knee = "Left_Knee_Pitch"',
+                                                     'left_knee = { joint = "Left_Knee_Pitch", sign = -1 }'))
+    runs = []
+    for folder in (user_robot, flipped):
+        robot = load(str(folder / "robot.toml"))
+        knee_id = robot.model.joint("Left_Knee_Pitch").id
+        gait = load_gait("frontal", robot)
+        evaluator = Evaluator(robot, gait, "limit-cycle", EpisodeConfig(episode_s=1.0), workers=1)
+        traj = evaluator.trajectories(np.full((1, evaluator.genome.size), 0.5), keep_qpos=True)
+        runs.append((robot.model.jnt_axis[knee_id].copy(), robot.model.jnt_range[knee_id].copy(), traj.qpos.copy()))
+        evaluator.close()
+    (axis, limits, qpos), (axis2, limits2, qpos2) = runs
+    assert np.array_equal(axis, axis2) and np.array_equal(limits, limits2)
+    assert np.isfinite(qpos).sum() > 1000 and np.allclose(qpos, qpos2, atol=1e-12, equal_nan=True)
+    bad = toml.replace('left_knee = "Left_Knee_Pitch"', 'left_knee = { joint = "Left_Knee_Pitch", sign = 2 }')
+    (flipped / "bad.toml").write_text(bad)
+    with pytest.raises(UsageError, match="roles.left_knee"):
+        biped(str(flipped / "bad.toml"))
 
 
 @pytest.mark.parametrize("edit, needle", [

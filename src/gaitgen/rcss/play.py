@@ -49,6 +49,9 @@ def league_robot(result: Result) -> str:
     if not biped.mjcf:
         raise UsageError(f"result {result.name} is for {biped.name}, which the league's server does not run "
                          f"(its robots: the MJCF robots of the rcsssmj package, t1 and k1)")
+    if biped.flipped:
+        raise UsageError(f"result {result.name}: robot {biped.name} reverses joints ({', '.join(biped.flipped)}), "
+                         f"which the league's server counts the file's way")
     return mujoco.MjSpec.from_file(biped.mjcf).modelname
 
 

@@ -103,6 +103,7 @@ class Biped:
     credit: str = ""  # whose robot file it is, under which licence
     digest: str = ""  # sha-256 of the robot file and role map, which a result records
     height: float = 0.0  # m at the zero pose (an MJCF robot's, read once): its tracking camera is framed to it
+    flipped: tuple[str, ...] = ()  # joints whose axis gaitgen reverses (a role's sign -1): they bend the Nao's way
 
     def resolve(self, name: str) -> str:
         """A joint's name from a role (left_knee) or from its own name."""

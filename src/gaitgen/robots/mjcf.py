@@ -7,7 +7,9 @@ each foot gets four FSR touch sites on its sole, the torso an IMU site,
 the model gaitgen's sensors (under the names `robots.biped.add_sensors` gives every robot) and a
 tracking camera; the collision geoms get gaitgen's contact filter (the robot touches the floor,
 and one leg's shin and foot the other's, as the Nao's do), so robots in race lanes cannot touch.
-Its masses, inertias, joints, ranges, armature, friction loss, geoms and own sensors are kept.
+Its masses, inertias, joints, ranges, armature, friction loss, geoms and own sensors are kept; a
+joint whose role has sign -1 has its axis reversed (`flip`: the same joint, its angle counted the
+Nao's way).
 The floor, light and options come from the scene (`robots.scene`), as a Menagerie scene file
 includes a robot file.
 """
@@ -46,6 +48,17 @@ def hinges(spec: mujoco.MjSpec) -> list[mujoco.MjsJoint]:
     return [j for j in spec.joints if j.type == mujoco.mjtJoint.mjJNT_HINGE]
 
 
+def flip(spec: mujoco.MjSpec, names: tuple[str, ...] | set[str]) -> None:
+    """Reverse the axis of the joints `names`: the same physical joint, its angle counted the other way
+    (range, reference and spring reference negated), so that it bends the Nao's way (a role's sign -1)."""
+    for name in names:
+        joint = spec.joint(name)
+        joint.axis = -np.asarray(joint.axis)
+        low, high = joint.range
+        joint.range = [-high, -low]
+        joint.ref, joint.springref = -joint.ref, -joint.springref
+
+
 def sole_of(spec: mujoco.MjSpec, body: str, geom: str, side: str, label: str) -> Foot:
     """The foot whose sole is the box `geom` of `body` (or the body's one box geom that collides)."""
     try:
@@ -79,6 +92,7 @@ def mjcf_spec(biped: Biped, servo: ServoSettings | None = None) -> mujoco.MjSpec
     """The robot of an MJCF file with gaitgen's servos, sensors, sites, camera and contact filter
     (`servo`, if given, for every joint instead of the role map's)."""
     spec = mujoco.MjSpec.from_file(biped.mjcf)
+    flip(spec, biped.flipped)
     spec.modelname = biped.name
     spec.compiler.autolimits = True
     for actuator in list(spec.actuators):

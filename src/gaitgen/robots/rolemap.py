@@ -19,7 +19,7 @@ import numpy as np
 
 from gaitgen.errors import UsageError
 from gaitgen.robots.biped import Biped, Joint, Physics
-from gaitgen.robots.mjcf import hinges, load_file, sole_of
+from gaitgen.robots.mjcf import flip, hinges, load_file, sole_of
 from gaitgen.robots.roles import LEG_ROLES, ROLES
 from gaitgen.robots.servo import ServoSettings
 from gaitgen.schemas import NUMBER, check_schema, table
@@ -37,7 +37,8 @@ SCHEMA = table(
                            table({"package": {"type": "string"}, "path": {"type": "string"}}, ("package", "path"))]},
         "torso": {"type": "string"},
         "imu_site": {"type": "string"},
-        "roles": {"type": "object", "additionalProperties": {"type": "string"}},
+        "roles": {"type": "object", "additionalProperties": {"oneOf": [
+            {"type": "string"}, table({"joint": {"type": "string"}, "sign": {"enum": [1, -1]}}, ("joint", "sign"))]}},
         "feet": table({"left": _FOOT, "right": _FOOT}, ("left", "right")),
         "stand": {"type": "object", "additionalProperties": NUMBER},
         "coupled": {"type": "object", "additionalProperties": {"type": "string"}},
@@ -67,7 +68,9 @@ def read_rolemap(path: str | Path) -> Biped:
     file = mjcf_path(data["mjcf"], path, label)
     spec, height = load_file(file, label)
     joints = {j.name: j for j in hinges(spec)}
-    roles = _roles(data, joints, label)
+    roles, flipped = _roles(data, joints, label)
+    _check_flips(spec, flipped, data.get("coupled", {}), label)
+    flip(spec, flipped)  # from here on every angle, range and stand pose is counted the Nao's way
     resolve = lambda name: roles.get(name, name)  # noqa: E731
     servo = data["servo"]
     table_joints = tuple(_joint(j, float(servo["max_speed"])) for j in hinges(spec))
@@ -111,6 +114,7 @@ def read_rolemap(path: str | Path) -> Biped:
         stand_pose=stand, slaved=coupled, imu_pos=imu, gyro_pos=imu, physics=physics, roles=roles, mjcf=str(file),
         free_joint=free.name, servo_joints=own, tau_scale=float(data.get("gait", {}).get("tau_scale", 1.0)),
         description=data.get("description", ""), credit=data.get("credit", ""), digest=digest, height=height,
+        flipped=tuple(sorted(flipped)),
     )
 
 
@@ -129,15 +133,26 @@ def mjcf_path(where: dict[str, str], rolemap: Path, label: str) -> Path:
     return file
 
 
-def _roles(data: dict[str, Any], joints: dict, label: str) -> dict[str, str]:
-    roles = data["roles"]
+def _roles(data: dict[str, Any], joints: dict, label: str) -> tuple[dict[str, str], set[str]]:
+    """Role -> joint, and the joints whose role has sign -1 (they bend the other way than the Nao's)."""
+    roles = {role: value if isinstance(value, str) else value["joint"] for role, value in data["roles"].items()}
+    flipped = {value["joint"] for value in data["roles"].values() if not isinstance(value, str) and value["sign"] == -1}
     for role in roles:
         if role not in ROLES:
             raise UsageError(f"{label}: roles.{role}: not a role (roles: {', '.join(ROLES)})")
     for role in LEG_ROLES:
         if role not in roles:
             raise UsageError(f"{label}: roles.{role}: missing (every leg role needs a joint)")
-    return {role: _known(joint, joints, f"roles.{role}", label) for role, joint in roles.items()}
+    return {role: _known(joint, joints, f"roles.{role}", label) for role, joint in roles.items()}, flipped
+
+
+def _check_flips(spec: mujoco.MjSpec, flipped: set[str], coupled: dict[str, str], label: str) -> None:
+    """A reversed joint may not be tied to another by an equality (its sign would have to follow)."""
+    tied = [(e.name1, e.name2) for e in spec.equalities if e.type == mujoco.mjtEq.mjEQ_JOINT]
+    for pair in tied + list(coupled.items()):
+        if set(pair) & flipped:
+            raise UsageError(f"{label}: roles: a joint with sign -1 ({', '.join(sorted(set(pair) & flipped))}) is "
+                             f"coupled to another; reverse its axis in the file instead")
 
 
 def _known(joint: str, joints: dict, key: str, label: str) -> str:
