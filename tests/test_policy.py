@@ -78,9 +78,10 @@ def test_the_cpg_policy_starts_from_the_evolved_walk(tmp_path: Path) -> None:
 
 def test_replay_robustness_and_transfer_run_a_policy(policies: dict[str, Path], tmp_path: Path, capsys) -> None:
     path = str(policies["cpg"])
-    assert main(["replay", path, "--seconds", "2", "--json", "--video", str(tmp_path / "p.mp4")]) == 0
+    assert main(["replay", path, "--seconds", "2", "--trials", "2", "--json", "--video", str(tmp_path / "p.mp4")]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["steps_simulated"] > 0 and out["video_frames"] > 0 and not out["fell"]
+    assert out["trials"] == 2 and out["survived"] == 2  # perturbed starts, as for a result
     assert main(["robustness", path, "--seconds", "2", "--json", "--out", str(tmp_path / "r")]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["total"] >= 200 and out["steps_simulated"] > out["total"] * 200
