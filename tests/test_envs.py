@@ -230,3 +230,15 @@ def test_observed_model_is_the_worlds_physics(robot) -> None:
 def test_throughput_benchmark_reports_its_ratio() -> None:
     figures = vector_env_throughput(num_envs=2, seconds=0.2, rounds=1)
     assert figures["vector_env_over_open_loop"] > 0 and figures["vector_env_steps_per_s"] > 0
+
+
+def test_the_league_robot_is_an_environment_too() -> None:
+    """The T1: Gymnasium's checker passes for both action spaces; "cpg" modulates its own shipped walk."""
+    for action in ("joints", "cpg"):
+        env = WalkEnv(robot="t1", action=action, episode_s=1.0)
+        check_env(env, skip_render_check=True)
+        env.reset(seed=0)
+        total, _, fell, _ = _episode(env, (np.zeros(env.action_space.shape) for _ in range(10**6)))
+        assert not fell and (total > 0.2 if action == "cpg" else abs(total) < 0.01)  # walks / stands
+        assert env.batch.result is None or env.batch.result.name == "t1-frontal"
+        env.close()

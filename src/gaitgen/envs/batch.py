@@ -20,8 +20,8 @@ from gaitgen.envs.actions import CpgModulation, JointTargets, restart_rows
 from gaitgen.envs.physics import TickPhysics, observed_model
 from gaitgen.envs.reward import EpisodeScore
 from gaitgen.gaits import Gait, load_gait
-from gaitgen.results import Result, read_result
-from gaitgen.robots import RobotModel, load
+from gaitgen.results import Result, read_result, shipped_results
+from gaitgen.robots import DEFAULT_ROBOT, RobotModel, load
 from gaitgen.sensing.keys import sensor_keys
 from gaitgen.sensing.state import StateSensors, columns
 from gaitgen.sim.evaluate import gait_worlds
@@ -52,7 +52,7 @@ class Setup:
     action: str = "joints"
     episode_s: float = 10.0
     worlds: int = 1
-    result: str | None = None  # "cpg": the result to modulate (default: the gait's shipped one); its gait is used
+    result: str | None = None  # "cpg": the result to modulate (default: the robot's shipped one of the gait); its gait
     settle_s: float | None = None  # default: the result's settle ("cpg"), else EpisodeConfig's 0.5 s
     start_noise_rad: float = 0.0  # every reset's hinge angles off by N(0, this), as training's starts
     heading_weight: float | None = None  # default: the gait's
@@ -70,7 +70,8 @@ class Setup:
 def resolve(setup: Setup, robot: RobotModel) -> tuple[Gait, Result | None, EpisodeConfig, Task]:
     """What a setup runs on `robot`: the gait, the result a "cpg" policy modulates, the timeline and the Task."""
     setup.check()
-    result = read_result(setup.result or setup.gait, robot=setup.robot) if setup.action == "cpg" else None
+    result = read_result(setup.result or shipped_name(setup.gait, robot), robot=setup.robot) \
+        if setup.action == "cpg" else None
     gait = result.gait if result else load_gait(setup.gait, robot)
     if gait.command is not None or (result and gait.sprint):
         raise ValueError(f"gait {gait.name}: a walk engine or a [sprint] schedule has no environment yet")
@@ -79,6 +80,12 @@ def resolve(setup: Setup, robot: RobotModel) -> tuple[Gait, Result | None, Episo
     weights = {"heading_weight": setup.heading_weight, "drift_weight": setup.drift_weight}
     task = dataclasses.replace(Task.for_gait(robot, gait), **{k: v for k, v in weights.items() if v is not None})
     return gait, result, config, task
+
+
+def shipped_name(gait: str, robot: RobotModel) -> str:
+    """The shipped result a "cpg" setup modulates by default: the robot's own (`t1-frontal`), else the gait's."""
+    own = f"{robot.biped.name}-{gait}"
+    return own if robot.biped.name != DEFAULT_ROBOT and own in shipped_results() else gait
 
 
 def observation_keys(setup: Setup, robot: RobotModel, gait: Gait) -> tuple[str, ...]:
