@@ -116,7 +116,9 @@ def _evolve_cli(argv: list[str], capsys) -> None:
 
 
 def _history_without_time(path: Path) -> list[list[str]]:
-    return [line.split(",")[:-1] for line in path.read_text().splitlines()]  # wall_s is the last column
+    """history.csv without its costs, wall_s and steps_simulated (the last two columns): Ray re-simulates
+    the validation episode from t = 0 where the local backend continues it, so it counts more steps."""
+    return [line.split(",")[:-2] for line in path.read_text().splitlines()]
 
 
 def test_ray_cluster_gives_the_local_best(cluster, tmp_path, capsys):
