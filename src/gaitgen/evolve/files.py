@@ -82,9 +82,11 @@ def write_toml(path: Path, table: dict[str, Any]) -> None:
 
 
 def write_csv(path: Path, rows: list[dict[str, Any]]) -> None:
+    """Rows as CSV, the columns of every row in order of appearance (a run resumed from an older
+    version's checkpoint has rows without the newer columns: those cells are empty)."""
     buffer = io.StringIO()
     if rows:
-        writer = csv.DictWriter(buffer, fieldnames=list(rows[0]))
+        writer = csv.DictWriter(buffer, fieldnames=list(dict.fromkeys(key for row in rows for key in row)))
         writer.writeheader()
         writer.writerows(rows)
     atomic_write(path, buffer.getvalue().encode())
