@@ -242,3 +242,65 @@ def test_the_league_robot_is_an_environment_too() -> None:
         assert not fell and (total > 0.2 if action == "cpg" else abs(total) < 0.01)  # walks / stands
         assert env.batch.result is None or env.batch.result.name == "t1-frontal"
         env.close()
+
+
+@pytest.mark.parametrize("scale, falls", [(0.05, False), (1.0, True)])
+def test_the_walk_engines_task_pays_its_tracking_fitness(scale: float, falls: bool) -> None:
+    """A walk engine's environment: each episode its own command schedule, the command observed, and
+    the rewards adding up to the Task's tracking fitness of the same commands on the same schedule."""
+    from gaitgen.envs.batch import COMMAND_KEYS
+
+    env = WalkEnv(gait="walk", action="joints", episode_s=8.0)
+    obs, _ = env.reset(seed=4)
+    assert env.observation_keys[-3:] == COMMAND_KEYS
+    schedule = env.batch.score.schedules[0]
+    assert len(schedule) >= 2 and np.allclose(obs[-3:], schedule[0][1:], atol=1e-6)
+    rng = np.random.default_rng(5)
+    bias = rng.uniform(-1, 1, env.action_space.shape) * scale
+    total, commands, fell, info = _episode(env, (bias + 0.02 * rng.normal(size=bias.shape) for _ in range(10**6)))
+    assert fell == falls
+    traj = closed_loop(env.batch.robot, CommandTable(commands), env.batch.config, env.batch.task)
+    fitness = float(env.batch.task.score(traj, schedule).fitness[0])
+    assert total == pytest.approx(fitness, rel=1e-9, abs=1e-12) and info["fitness"] == pytest.approx(fitness)
+    assert falls or fitness != 0.0  # windows closed and were scored
+    env.reset(seed=5)
+    assert env.batch.score.schedules[0] != schedule  # a new schedule each seeded episode
+    with pytest.raises(ValueError, match="limit-cycle"):
+        WalkEnv(gait="walk", action="cpg")
+    env.close()
+
+
+def test_the_walk_engines_targets_as_actions_track_their_schedule() -> None:
+    """The shipped walk engine's joint targets on the environment's schedule, given as "joints" actions:
+    the robot tracks it, and the return is the Task's tracking fitness of the same commands."""
+    import dataclasses
+
+    from gaitgen.envs.actions import JOINT_SCALE_RAD
+
+    env = WalkEnv(gait="walk", action="joints", episode_s=8.0)
+    env.reset(seed=4)
+    robot, schedule = env.batch.robot, env.batch.score.schedules[0]
+    config = dataclasses.replace(env.batch.config, commands=schedule)
+
+    class Recorded:  # the engine's commands, tick by tick
+        def __init__(self, inner) -> None:
+            self.inner, self.rows, self.keys, self.sent = inner, inner.rows, inner.keys, []
+
+        def __call__(self, tick, readings):
+            command = self.inner(tick, readings)
+            self.sent.append(command[0].copy())
+            return command
+
+        def stop(self) -> float:
+            return self.inner.stop()
+
+    engine = Recorded(read_result("walk").controller(robot, config))
+    closed_loop(robot, engine, config, env.batch.task)
+    joints = robot.joint_ids(env.batch.gait.joints)
+    actions = (np.array(engine.sent)[:, joints] - robot.stand_ctrl[joints]) / JOINT_SCALE_RAD
+    assert np.abs(actions).max() < 1.0  # every target within the action space's reach
+    total, commands, fell, _ = _episode(env, iter(actions))
+    traj = closed_loop(robot, CommandTable(commands), env.batch.config, env.batch.task)
+    fitness = float(env.batch.task.score(traj, schedule).fitness[0])
+    assert not fell and fitness > 0.3 and total == pytest.approx(fitness, rel=1e-9, abs=1e-12)
+    env.close()

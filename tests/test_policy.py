@@ -29,14 +29,14 @@ from gaitgen.robots import load
 EPISODE_S = 1.5
 
 
-def _train(tmp: Path, action: str, steps: int = 2048, accelerometer: bool = False) -> Path:
-    venv = WalkVecEnv(WalkVectorEnv(8, action=action, episode_s=EPISODE_S, accelerometer=accelerometer,
+def _train(tmp: Path, action: str, steps: int = 2048, accelerometer: bool = False, gait: str = "frontal") -> Path:
+    venv = WalkVecEnv(WalkVectorEnv(8, action=action, gait=gait, episode_s=EPISODE_S, accelerometer=accelerometer,
                                     autoreset_mode=AutoresetMode.SAME_STEP))
     model = sb3.PPO("MlpPolicy", venv, n_steps=64, batch_size=256, n_epochs=2, seed=0, device="cpu")
     model.learn(steps)
     assert venv.steps_simulated >= steps * load("nao-h25").control_substeps * 0.9  # restarts run no physics
     assert venv.episode_returns, "no episode ended"
-    path = tmp / action / "policy.json"
+    path = tmp / f"{gait}-{action}" / "policy.json"
     write_policy(path, model, venv.envs.batch.setup, load("nao-h25"), {"steps_simulated": venv.steps_simulated})
     venv.close()
     return path
@@ -146,3 +146,21 @@ def test_the_rl_vs_evolution_experiment_end_to_end(tmp_path: Path, capsys) -> No
     assert "--methods" in _refused(capsys, "experiment", "rl-vs-evolution", "--methods", "sac", "--out",
                                    str(tmp_path / "never"))
     assert not (tmp_path / "never").exists()
+
+
+def test_a_walk_engine_policy_observes_the_command_in_replay_as_in_training(tmp_path: Path) -> None:
+    """A policy on the walk engine's task: its replay on the validation schedule scores what the same
+    policy's episode on that schedule returns in the environment."""
+    path = _train(tmp_path, "joints", gait="walk")
+    policy = read_policy(path)
+    metrics, _ = replay(policy, EPISODE_S)
+    config = policy.episode(EPISODE_S)
+    env = WalkEnv(gait="walk", action="joints", episode_s=EPISODE_S, accelerometer=False)
+    obs, _ = env.reset(seed=0, options={"commands": config.commands})
+    assert env.batch.score.schedules[0] == config.commands
+    total, done = 0.0, False
+    while not done:
+        obs, reward, terminated, truncated, _ = env.step(policy.predict(obs[None])[0])
+        total, done = total + reward, terminated or truncated
+    env.close()
+    assert metrics.row(0)["fitness"] == pytest.approx(total, rel=1e-9, abs=1e-12)

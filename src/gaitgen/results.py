@@ -71,14 +71,8 @@ class Result:
         return float(self.data["parameters"]["tau"])
 
     def episode(self, seconds: float, command=None) -> EpisodeConfig:
-        """The timeline of a run of this gait: its own settle, then `seconds` (on its [sprint] tau schedule, if
-        any; a walk engine on its validation schedule, or on one `command` (vx, vy, yaw) throughout)."""
-        config = EpisodeConfig(episode_s=seconds, settle_s=self.settle_s)
-        if command is not None:
-            if self.gait.command is None:
-                raise UsageError(f"result {self.name}: gait {self.gait.name} is not a walk engine: it takes no command")
-            config = dataclasses.replace(config, commands=((0.0, *(float(v) for v in self.gait.command.check(command))),))
-        return config.for_gait(self.gait)
+        """The timeline of a run of this gait (`gait_episode`)."""
+        return gait_episode(self.gait, self.settle_s, seconds, command, f"result {self.name}")
 
     @property
     def walk_command(self) -> tuple[float, float, float] | None:
@@ -109,6 +103,17 @@ class Result:
                              "on the sensors and cannot be computed ahead (replay it instead)")
         config = config.for_gait(self.gait)
         return np.concatenate(list(command_chunks(robot, self.controller(robot, config), config)), axis=1)[0]
+
+
+def gait_episode(gait: Gait, settle_s: float, seconds: float, command=None, name: str = "") -> EpisodeConfig:
+    """The timeline of a run of `gait`: its settle, then `seconds` (on its [sprint] tau schedule, if any; a
+    walk engine on its validation schedule, or on one `command` (vx, vy, yaw) throughout)."""
+    config = EpisodeConfig(episode_s=seconds, settle_s=settle_s)
+    if command is not None:
+        if gait.command is None:
+            raise UsageError(f"{name}: gait {gait.name} is not a walk engine: it takes no command")
+        config = dataclasses.replace(config, commands=((0.0, *(float(v) for v in gait.command.check(command))),))
+    return config.for_gait(gait)
 
 
 def result_data(*, robot: RobotModel, gait: Gait, genome: Genome, genes: np.ndarray, run: dict[str, Any], generation: int,

@@ -19,6 +19,7 @@ from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.envs.actions import CpgModulation, JointTargets, restart_rows
 from gaitgen.envs.physics import TickPhysics, observed_model
 from gaitgen.envs.reward import EpisodeScore
+from gaitgen.envs.tracking import TrackingScore
 from gaitgen.gaits import Gait, load_gait
 from gaitgen.results import Result, read_result, shipped_results
 from gaitgen.robots import DEFAULT_ROBOT, RobotModel, load
@@ -31,7 +32,9 @@ from gaitgen.sim.worlds import World, push_step
 
 ACTIONS = ("joints", "cpg")
 # generous bounds no walk reaches (readings are clipped to them): rad, kg, rad/s, m/s^2, the CPG's state
-BOUNDS = {"Position": 2 * np.pi, "FSR": 1e4, "Angle": np.pi, "Gyroscope": 1e3, "Accelerometer": 1e5, "CPG": 10.0}
+BOUNDS = {"Position": 2 * np.pi, "FSR": 1e4, "Angle": np.pi, "Gyroscope": 1e3, "Accelerometer": 1e5, "CPG": 10.0,
+          "Command": 10.0}
+COMMAND_KEYS = ("gaitgen/Command/VX", "gaitgen/Command/VY", "gaitgen/Command/Yaw")  # a walk engine's, m/s and rad/s
 
 
 def bound(key: str) -> tuple[float, float]:
@@ -73,8 +76,9 @@ def resolve(setup: Setup, robot: RobotModel) -> tuple[Gait, Result | None, Episo
     result = read_result(setup.result or shipped_name(setup.gait, robot), robot=setup.robot) \
         if setup.action == "cpg" else None
     gait = result.gait if result else load_gait(setup.gait, robot)
-    if gait.command is not None or (result and gait.sprint):
-        raise ValueError(f"gait {gait.name}: a walk engine or a [sprint] schedule has no environment yet")
+    if result and (gait.sprint or gait.command is not None):
+        raise ValueError(f"gait {gait.name}: the cpg action space modulates a limit-cycle CPG; a [sprint] schedule's "
+                         "or a walk engine's is another kind (use action='joints')")
     settle = setup.settle_s if setup.settle_s is not None else (result.settle_s if result else EpisodeConfig.settle_s)
     config = EpisodeConfig(episode_s=setup.episode_s, settle_s=settle)
     weights = {"heading_weight": setup.heading_weight, "drift_weight": setup.drift_weight}
@@ -89,9 +93,11 @@ def shipped_name(gait: str, robot: RobotModel) -> str:
 
 
 def observation_keys(setup: Setup, robot: RobotModel, gait: Gait) -> tuple[str, ...]:
-    """What a setup observes: the robot's readings (`sensor_keys`) and, for "cpg", its CPG's state (x, v)."""
+    """What a setup observes: the robot's readings (`sensor_keys`), for "cpg" its CPG's state (x, v), and
+    for a walk engine's task the command of the tick."""
     cpg = [f"gaitgen/CPG/{j}/{part}" for part in ("X", "V") for j in gait.joints] if setup.action == "cpg" else []
-    return sensor_keys(robot, accelerometer=setup.accelerometer) + tuple(cpg)
+    command = COMMAND_KEYS if gait.command is not None else ()
+    return sensor_keys(robot, accelerometer=setup.accelerometer) + tuple(cpg) + command
 
 
 def action_controller(robot: RobotModel, gait: Gait, result: Result | None, config: EpisodeConfig, rows: int,
@@ -114,7 +120,8 @@ class WalkBatch:
         self.ticks = np.zeros(rows, dtype=int)  # each row's tick in its episode (shared with the controller)
         self.controller, self._twin = self._controller(self.ticks), self._controller(np.zeros(rows, dtype=int))
         self.global_tick = 0  # the controller's tick: > 0 after the first call (its rows restart on their own)
-        self.score = EpisodeScore(robot, self.task, self.config, rows)
+        scorer = EpisodeScore if self.task.sigma is None else TrackingScore
+        self.score = scorer(robot, self.task, self.config, rows)
         period, cold = robot.biped.physics.control_period, None
         if cold_start_s is not None:
             cold = max(1, round(cold_start_s / period)) * robot.control_substeps
@@ -155,14 +162,17 @@ class WalkBatch:
             self._models[physical] = observed_model(self.robot, physical)
         return self._models[physical]
 
-    def restart(self, rows: np.ndarray, rngs: list[np.random.Generator]) -> np.ndarray:
-        """Rows `rows` at the start of a new episode, each in a world drawn by its own generator: their
-        first observations (rows, keys)."""
+    def restart(self, rows: np.ndarray, rngs: list[np.random.Generator], schedule: tuple | None = None) -> np.ndarray:
+        """Rows `rows` at the start of a new episode, each in a world drawn by its own generator (a walk
+        engine's command schedule too, unless `schedule` is given): their first observations (rows, keys)."""
         restart_rows(self.controller, self._twin, rows, self.rows)
         self.ticks[rows] = 0
         self.score.restart(rows)
-        robot = self.robot
+        robot, command = self.robot, self.gait.command
         for row, rng in zip(rows, rngs):
+            if command is not None:  # its own schedule, drawn as a generation's is
+                drawn = command.schedule(self.config.settle_s + self.config.episode_s, rng)
+                self.score.set_schedule(int(row), schedule if schedule is not None else drawn)
             world = self.worlds[int(rng.integers(len(self.worlds)))] if len(self.worlds) > 1 else self.worlds[0]
             if self.setup.start_noise_rad > 0:
                 world = dataclasses.replace(world, start=Start(self.setup.start_noise_rad, (int(rng.integers(2**63)),)))
@@ -192,6 +202,9 @@ class WalkBatch:
         accel = self._accel if self.setup.accelerometer else self._accel[:0]
         parts = [self.readings[rows][:, self._observed], self.physics.sensordata[rows][:, accel],
                  self.controller.observed()[rows]]
+        if isinstance(self.score, TrackingScore):  # the command of each row's next tick
+            tick = np.minimum(self.ticks[rows], self.score.commands.shape[1] - 1)
+            parts.append(self.score.commands[rows, tick])
         return np.clip(np.concatenate(parts, axis=1), self.low, self.high).astype(np.float32)
 
     def step(self, actions: np.ndarray, live: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -12,7 +12,9 @@ oscillator's amplitude and offset around a result's CPG (`envs.actions`). Reward
 fitness tick by tick (`envs.reward`): an episode's rewards add up to `Task.score`'s fitness.
 Termination: the Task's fall rule (or failed physics); truncation: after the settle and
 `episode_s`. The environment is deterministic; the seed draws the worlds (`worlds` > 1: the
-nominal one and K - 1 random ones, one an episode) and the start noise.
+nominal one and K - 1 random ones, one an episode) and the start noise. A walk engine's task (the
+`walk` gait) draws each episode's command schedule too, observes the tick's command and pays its
+tracking fitness (`envs.tracking`); `reset(options={"commands": schedule})` gives one instead.
 """
 
 from __future__ import annotations
@@ -56,7 +58,12 @@ class WalkEnv(gym.Env):
         if seed is not None or not self._drawn:
             self.batch.draw_worlds(self.np_random)
             self._drawn = True
-        obs = self.batch.restart(_ONE, [self.np_random])[0]
+        schedule = (options or {}).get("commands")  # a walk engine's: ((t, vx, vy, yaw), ...) instead of a drawn one
+        if schedule is not None:
+            if self.batch.gait.command is None:
+                raise ValueError(f"gait {self.batch.gait.name} is not a walk engine: options['commands'] is for one")
+            schedule = tuple(tuple(float(v) for v in segment) for segment in schedule)
+        obs = self.batch.restart(_ONE, [self.np_random], schedule)[0]
         self._ended = False
         return obs, {}
 

@@ -29,7 +29,8 @@ from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.envs.batch import Setup, action_controller, bound, observation_keys, resolve
 from gaitgen.errors import UsageError
 from gaitgen.gaits import Gait
-from gaitgen.results import Result, checked_robot, versions
+from gaitgen.gaits.command import command_at
+from gaitgen.results import Result, checked_robot, gait_episode, versions
 from gaitgen.robots import RobotModel, load, robot_names
 from gaitgen.sensing.keys import sensor_keys
 from gaitgen.sensing.state import columns
@@ -48,6 +49,9 @@ class PolicyController:
                  rows: int, predict: Predict) -> None:
         self.rows, self.predict = rows, predict
         self._ticks = np.zeros(rows, dtype=int)
+        # a walk engine's policy observes the command of each tick: the episode's schedule
+        self._commands = config.commands if gait.command is not None else None
+        self._period = robot.biped.physics.control_period
         self.inner = action_controller(robot, gait, result, config, rows, self._ticks)
         observed = sensor_keys(robot, accelerometer=False)
         self.keys = observed + tuple(k for k in self.inner.keys if k not in observed)
@@ -57,14 +61,16 @@ class PolicyController:
         self._low, self._high = limits[:, 0], limits[:, 1]
         self.observation_size = len(keys)
 
-    def observation(self, readings: np.ndarray) -> np.ndarray:
+    def observation(self, readings: np.ndarray, tick: int = 0) -> np.ndarray:
         parts = [readings[:, self._observed], self.inner.observed()]
+        if self._commands is not None:
+            parts.append(np.tile(command_at(self._commands, np.array([tick * self._period])), (self.rows, 1)))
         return np.clip(np.concatenate(parts, axis=1), self._low, self._high).astype(np.float32)
 
     def __call__(self, tick: int, readings: np.ndarray | None) -> np.ndarray:
         readings = np.asarray(readings, dtype=float)
         self._ticks[:] = tick
-        self.inner.act(np.asarray(self.predict(self.observation(readings)), dtype=float))
+        self.inner.act(np.asarray(self.predict(self.observation(readings, tick)), dtype=float))
         return self.inner(tick, readings[:, self._inner] if self._inner.size else None)
 
     def stop(self) -> float:
@@ -83,7 +89,6 @@ class PolicyResult:
     base: Result | None  # the result a "cpg" policy modulates
     predict: Predict
     closed_loop = True  # it reads the sensors every tick
-    walk_command = None
     kind = "policy"
 
     @property
@@ -95,9 +100,11 @@ class PolicyResult:
         return resolve(self.setup, self.robot)[2].settle_s
 
     def episode(self, seconds: float, command=None) -> EpisodeConfig:
-        if command is not None:
-            raise UsageError(f"policy {self.name} takes no command")
-        return EpisodeConfig(episode_s=seconds, settle_s=self.settle_s)
+        return gait_episode(self.gait, self.settle_s, seconds, command, f"policy {self.name}")
+
+    @property
+    def walk_command(self) -> tuple[float, float, float] | None:
+        return None if self.gait.command is None else tuple(self.gait.command.default)
 
     def task(self, robot: RobotModel) -> Task:
         return resolve(self.setup, robot)[3]

@@ -39,8 +39,6 @@ class EpisodeScore:
     """Each row's potential and the tick's reward, from the physics states of one tick."""
 
     def __init__(self, robot: RobotModel, task: Task, config: EpisodeConfig, rows: int) -> None:
-        if task.sigma is not None:
-            raise ValueError("a walk engine is scored on tracking a command schedule: no environment for it yet")
         self.task, self.substeps = task, robot.control_substeps
         self.dt = robot.model.opt.timestep
         self.steps = config.ticks(robot) * self.substeps  # the episode's physics steps, settle included
@@ -76,17 +74,8 @@ class EpisodeScore:
         first = np.minimum(stops.first, self.substeps - 1)  # the step the episode ends at, else the tick's last
         broken = stops.ended & stops.broken[np.arange(rows.size), first]
         qpos = self.layout.qpos(states)
-        turn = np.zeros(rows.size)
-        if self.task.turn or self.task.heading_weight:  # else the heading is weighted 0: left out, exactly
-            raw, unwrap = self.raw[rows], self.unwrap[rows]
-            for j in range(self.substeps):  # each step's heading, up to the step it ends at
-                now = heading(qpos[:, j, 3:7])
-                counted = j <= first
-                unwrap = np.where(counted, unwrap + _unwrap_step(raw, now), unwrap)
-                raw = np.where(counted, now, raw)
-            self.raw[rows], self.unwrap[rows] = raw, unwrap
-            turn = raw + unwrap - self._heading0
-        phi = self._phi(qpos[np.arange(rows.size), first], turn)
+        track = self._track(rows, qpos, first)
+        phi = self._phi(rows, qpos, track, first, c0, stops)
         last = c0 + first  # the physics step the tick ended at
         truncated = ~stops.ended & (c0 + self.substeps >= self.steps)
         ended = stops.ended | truncated
@@ -99,9 +88,28 @@ class EpisodeScore:
         self.terminated[rows], self.truncated[rows] = stops.ended, truncated
         return reward
 
-    def _phi(self, pose: np.ndarray, turn: np.ndarray) -> np.ndarray:
-        """The fitness before its t_standing / T: of the torso's pose (rows, 7+) and heading change."""
-        task = self.task
+    def _track(self, rows: np.ndarray, qpos: np.ndarray, first: np.ndarray) -> np.ndarray | None:
+        """The unwrapped heading after each step of the tick (rows, substeps), the steps after the one
+        the tick ended at holding that one's; None where the task does not weigh the heading."""
+        if not (self.task.turn or self.task.heading_weight or self.task.sigma is not None):
+            return None  # weighted 0: left out, exactly
+        raw, unwrap = self.raw[rows], self.unwrap[rows]
+        track = np.empty((rows.size, self.substeps))
+        for j in range(self.substeps):  # each step's heading, up to the step it ends at
+            now = heading(qpos[:, j, 3:7])
+            counted = j <= first
+            unwrap = np.where(counted, unwrap + _unwrap_step(raw, now), unwrap)
+            raw = np.where(counted, now, raw)
+            track[:, j] = raw + unwrap
+        self.raw[rows], self.unwrap[rows] = raw, unwrap
+        return track
+
+    def _phi(self, rows: np.ndarray, qpos: np.ndarray, track: np.ndarray | None, first: np.ndarray, c0: np.ndarray,
+             stops) -> np.ndarray:
+        """The fitness before its t_standing / T, of the torso's pose at the tick's end and the heading change."""
+        task, at = self.task, np.arange(rows.size)
+        pose = qpos[at, first]
+        turn = np.zeros(rows.size) if track is None else track[at, first] - self._heading0
         displacement = pose[:, :2] - self.start[:2]
         if task.turn:
             return task.turn * turn - task.drift_weight * np.linalg.norm(displacement, axis=1)

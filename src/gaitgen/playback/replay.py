@@ -26,7 +26,7 @@ def replay(result: Result, seconds: float, keep_qpos: bool = False, command=None
     if getattr(result, "kind", "") == "policy":
         config, task = result.episode(seconds, command), result.task(result.robot)
         traj = closed_loop(result.robot, result.controller(result.robot, config), config, task, keep_qpos=keep_qpos)
-        return task.score(traj), traj
+        return task.score(traj, config.commands), traj
     evaluator = Evaluator(result.robot, result.gait, result.oscillator, result.episode(seconds, command), workers=1)
     try:
         traj = evaluator.trajectories(result.genes[None], keep_qpos=keep_qpos)
@@ -43,7 +43,7 @@ def replay_trials(result: Result, seconds: float, count: int, seed: int, workers
         config, task, robot = result.episode(seconds, command), result.task(result.robot), result.robot
         traj = simulate(robot, list(trial_worlds(count, [seed])), config, task, workers=workers,
                         controllers=lambda rows: result.controller(robot, config, len(rows)))
-        return {**summary(task.score(traj)), "trial_seed": seed}
+        return {**summary(task.score(traj, config.commands)), "trial_seed": seed}
     evaluator = Evaluator(result.robot, result.gait, result.oscillator, result.episode(seconds, command), workers=workers)
     try:
         return {**summary(evaluator.trials(result.genes, seconds, count, [seed])), "trial_seed": seed}
