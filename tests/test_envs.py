@@ -250,6 +250,7 @@ def test_the_walk_engines_task_pays_its_tracking_fitness(scale: float, falls: bo
     the rewards adding up to the Task's tracking fitness of the same commands on the same schedule."""
     from gaitgen.envs.batch import COMMAND_KEYS
 
+    check_env(WalkEnv(gait="walk", episode_s=1.0), skip_render_check=True)
     env = WalkEnv(gait="walk", action="joints", episode_s=8.0)
     obs, _ = env.reset(seed=4)
     assert env.observation_keys[-3:] == COMMAND_KEYS
