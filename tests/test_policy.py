@@ -164,3 +164,22 @@ def test_a_walk_engine_policy_observes_the_command_in_replay_as_in_training(tmp_
         total, done = total + reward, terminated or truncated
     env.close()
     assert metrics.row(0)["fitness"] == pytest.approx(total, rel=1e-9, abs=1e-12)
+
+
+def test_gaitgen_train_writes_a_policy_that_replays_and_continues(tmp_path: Path, capsys) -> None:
+    out = tmp_path / "ppo"
+    argv = ["train", "--action", "cpg", "--budget", "0.05", "--envs", "4", "--marks", "1", "--episode", "1.5",
+            "--out", str(out), "--json"]
+    assert main(argv) == 0
+    first = json.loads(capsys.readouterr().out)
+    assert first["snapshots"] == 2 and first["steps_simulated"] > 0
+    assert main(["replay", first["policy"], "--seconds", "1", "--json"]) == 0
+    assert not json.loads(capsys.readouterr().out)["fell"]
+    argv[argv.index("--budget") + 1] = "0.1"  # a larger budget continues the same run
+    assert main(argv) == 0
+    again = json.loads(capsys.readouterr().out)
+    assert again["ticks"] > first["ticks"] and again["snapshots"] == 3
+    for bad, says in ((["train", "walk", "--action", "cpg"], "limit-cycle"),
+                      (["train", "--action", "joints", "--out", str(out)], "other settings"),
+                      (["train", "--budget", "0"], "--budget")):
+        assert says in _refused(capsys, *bad)

@@ -7,7 +7,7 @@ import os
 import select
 import sys
 
-from gaitgen.cli import drive, evolve, gaits, model, naoqi, playback, rcss, report, robustness, transfer
+from gaitgen.cli import drive, evolve, gaits, model, naoqi, playback, rcss, report, robustness, train, transfer
 from gaitgen.cli.support import Parser
 from gaitgen.errors import Interrupted, UsageError
 
@@ -24,7 +24,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 # Every command group, in the order `gaitgen --help` lists them.
-COMMANDS = (model, gaits, evolve, playback, drive, robustness, transfer, report, naoqi, rcss)
+COMMANDS = (model, gaits, evolve, train, playback, drive, robustness, transfer, report, naoqi, rcss)
 
 
 def main(argv: list[str] | None = None) -> int:

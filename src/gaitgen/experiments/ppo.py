@@ -18,10 +18,11 @@ import json
 import time
 from dataclasses import asdict
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 from gaitgen.envs.batch import Setup
 from gaitgen.envs.policy import write_policy
+from gaitgen.errors import UsageError
 from gaitgen.robots import load
 from gaitgen.storage import atomic_write
 
@@ -31,9 +32,10 @@ POLICY_KWARGS = {"net_arch": [128, 128], "log_std_init": -1.0}
 
 
 def train(setup: Setup, seed: int, budget_s: float, out: Path, envs: int = 64, marks: int = 15,
-          threads: int = 2) -> dict[str, Any]:
+          threads: int = 2, report: Callable[[dict[str, Any]], None] | None = None) -> dict[str, Any]:
     """Train until `budget_s` of wall time (this run's, resumed runs' added); `out/policy.json` is the
-    last policy, `out/snapshots/K.json` the one after K / marks of the budget. Returns progress.json."""
+    last policy, `out/snapshots/K.json` the one after K / marks of the budget; `report` gets each
+    snapshot's row. Returns progress.json. A run in `out` with another setup or seed is refused."""
     import torch
     from gymnasium.vector import AutoresetMode
     from stable_baselines3 import PPO
@@ -47,6 +49,8 @@ def train(setup: Setup, seed: int, budget_s: float, out: Path, envs: int = 64, m
     progress = json.loads(progress_file.read_text()) if progress_file.is_file() else {
         "setup": asdict(setup), "seed": seed, "envs": envs, "budget_s": budget_s, "wall_s": 0.0, "steps": 0,
         "ticks": 0, "snapshots": []}
+    if (progress["setup"], progress["seed"]) != (asdict(setup), seed):
+        raise UsageError(f"{out} holds a training run with other settings: choose another --out")
     if progress["wall_s"] >= budget_s:
         return progress
     venv = WalkVecEnv(WalkVectorEnv(envs, autoreset_mode=AutoresetMode.SAME_STEP, threads=threads, **asdict(setup)))
@@ -73,6 +77,8 @@ def train(setup: Setup, seed: int, budget_s: float, out: Path, envs: int = 64, m
         progress["snapshots"].append({"mark": mark, "wall_s": wall, "steps_simulated": progress["steps"],
                                       "ticks": progress["ticks"], "file": f"snapshots/{mark}.json"})
         atomic_write(progress_file, (json.dumps(progress, indent=1) + "\n").encode())
+        if report:
+            report({**progress["snapshots"][-1], "mean_return": _mean(venv.episode_returns[-100:])})
 
     class Budget(BaseCallback):
         """Stops at the budget and saves a snapshot at each mark (0: the untrained policy); saving is not charged."""
@@ -96,3 +102,7 @@ def train(setup: Setup, seed: int, budget_s: float, out: Path, envs: int = 64, m
     finally:
         venv.close()
     return progress
+
+
+def _mean(values: list[float]) -> float | None:
+    return sum(values) / len(values) if values else None
