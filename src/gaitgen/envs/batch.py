@@ -126,9 +126,10 @@ class WalkBatch:
         if cold_start_s is not None:
             cold = max(1, round(cold_start_s / period)) * robot.control_substeps
         self.physics = TickPhysics(robot, rows, threads, python=True if cold is not None else None, cold_every=cold)
-        model = observed_model(robot, World())
+        model = observed_model(robot, World(), setup.accelerometer)
         self.sensors = StateSensors(robot, model)
-        self._accel = int(model.sensor("accelerometer").adr[0]) + np.arange(3)
+        self._accel = int(model.sensor("accelerometer").adr[0]) + np.arange(3) if setup.accelerometer else \
+            np.arange(0)
         self._observed = columns(self.sensors.keys, sensor_keys(robot, accelerometer=False))
         self._wanted = columns(self.sensors.keys, self.controller.keys)
         self.observation_keys = observation_keys(setup, robot, self.gait)
@@ -159,7 +160,7 @@ class WalkBatch:
     def _model(self, world: World) -> mujoco.MjModel:
         physical = world.physical()
         if physical not in self._models:
-            self._models[physical] = observed_model(self.robot, physical)
+            self._models[physical] = observed_model(self.robot, physical, self.setup.accelerometer)
         return self._models[physical]
 
     def restart(self, rows: np.ndarray, rngs: list[np.random.Generator], schedule: tuple | None = None) -> np.ndarray:
@@ -199,8 +200,7 @@ class WalkBatch:
 
     def observe(self, rows: np.ndarray) -> np.ndarray:
         """The observations of rows (rows, keys), float32: `observation_keys`' values."""
-        accel = self._accel if self.setup.accelerometer else self._accel[:0]
-        parts = [self.readings[rows][:, self._observed], self.physics.sensordata[rows][:, accel],
+        parts = [self.readings[rows][:, self._observed], self.physics.sensordata[rows][:, self._accel],
                  self.controller.observed()[rows]]
         if isinstance(self.score, TrackingScore):  # the command of each row's next tick
             tick = np.minimum(self.ticks[rows], self.score.commands.shape[1] - 1)

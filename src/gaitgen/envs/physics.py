@@ -30,10 +30,13 @@ from gaitgen.sim.worlds import World
 OBSERVED = (mujoco.mjtSensor.mjSENS_TOUCH, mujoco.mjtSensor.mjSENS_ACCELEROMETER)
 
 
-def observed_model(robot: RobotModel, world: World) -> mujoco.MjModel:
+def observed_model(robot: RobotModel, world: World, accelerometer: bool = True) -> mujoco.MjModel:
     """`world.model(robot, sensors=True)` (bumps, scaled friction, masses and servo gains, a slope)
-    with the accelerometer kept beside the touch sensors: only the sensors differ (a test steps both)."""
-    return world.model(robot, keep=OBSERVED)
+    with the accelerometer kept beside the touch sensors: only the sensors differ (a test steps both).
+    Without it (`accelerometer=False`) the model is the closed loop's own: MuJoCo computes the
+    accelerometer with a second dynamics pass (`mj_rnePostConstraint`) every step, which costs a
+    batch a large share of its physics."""
+    return world.model(robot, keep=OBSERVED if accelerometer else OBSERVED[:1])
 
 
 class TickPhysics:
