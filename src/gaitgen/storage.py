@@ -5,8 +5,10 @@ A kill or a full disk mid-write leaves the previous version (or nothing) in plac
 
 from __future__ import annotations
 
+import csv
+import io
 import os
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -31,6 +33,15 @@ def atomic_path(path: Path) -> Iterator[Path]:
 def atomic_write(path: Path, data: bytes) -> None:
     with atomic_path(path) as tmp:
         tmp.write_bytes(data)
+
+
+def write_table(path: Path, columns: Iterable[str], rows: Iterable[dict]) -> None:
+    """Rows as a CSV file with these columns (a row's other keys left out, None an empty cell), atomically."""
+    text = io.StringIO()
+    writer = csv.DictWriter(text, fieldnames=list(columns), lineterminator="\n", extrasaction="ignore")
+    writer.writeheader()
+    writer.writerows(rows)
+    atomic_write(path, text.getvalue().encode())
 
 
 def writable(path: Path) -> Path:

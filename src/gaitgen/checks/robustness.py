@@ -22,8 +22,6 @@ cases need a model each and run as batches of models of one structure (`sim.worl
 
 from __future__ import annotations
 
-import csv
-import io
 import time
 from dataclasses import dataclass
 
@@ -33,7 +31,7 @@ from gaitgen.plotting import pyplot, save_png
 from gaitgen.results import Result
 from gaitgen.sim.trials import trial_worlds
 from gaitgen.sim.worlds import BumpField, Push, World, simulate
-from gaitgen.storage import atomic_write
+from gaitgen.storage import write_table
 
 PUSH_NS = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0)
 DIRECTIONS = {"front": 0, "front-left": 45, "left": 90, "back-left": 135, "back": 180, "back-right": -135,
@@ -185,12 +183,7 @@ CSV_COLUMNS = ("name", "group", "value", "direction", "phase", "fell", "fall_tim
 
 
 def write_csv(path, rows: list[dict]) -> None:
-    text = io.StringIO()
-    writer = csv.DictWriter(text, CSV_COLUMNS, lineterminator="\n")
-    writer.writeheader()
-    for row in rows:
-        writer.writerow({k: ("" if row[k] is None else row[k]) for k in CSV_COLUMNS})
-    atomic_write(path, text.getvalue().encode())
+    write_table(path, CSV_COLUMNS, rows)
 
 
 def polar_plot(summary: dict, path) -> None:

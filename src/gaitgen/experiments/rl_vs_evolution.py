@@ -20,9 +20,7 @@ steps. The runs live in OUT/METHOD/sSEED; a killed experiment continues each whe
 from __future__ import annotations
 
 import argparse
-import csv
 import dataclasses
-import io
 import sys
 from pathlib import Path
 from typing import Any
@@ -31,7 +29,7 @@ import numpy as np
 
 from gaitgen.experiments.base import Experiment
 from gaitgen.options import positive, within
-from gaitgen.storage import atomic_write
+from gaitgen.storage import write_table
 
 METHODS = ("cma", "ppo-joints", "ppo-cpg")
 COLUMNS = ("method", "seed", "mark", "wall_s", "steps_simulated", "speed_mps", "fell", "best_speed_mps",
@@ -74,7 +72,7 @@ def run(args: argparse.Namespace, out_dir: Path) -> dict[str, Any]:
             rows += _scored(method, seed, marks, args.validate)
             print(f"{method} seed {seed}: best {rows[-1]['best_speed_mps']:.3f} m/s without a fall over "
                   f"{args.validate:g} s", file=sys.stderr)
-    _write_csv(out_dir / "curves.csv", rows)
+    write_table(out_dir / "curves.csv", COLUMNS, rows)
     table = _table(rows, methods)
     _plot(out_dir / "rl_vs_evolution.png", rows, methods, args)
     return {"gait": args.gait, "budget_min": args.budget, "seeds": [args.seed + k for k in range(args.runs)],
@@ -157,14 +155,6 @@ def _table(rows: list[dict[str, Any]], methods: list[str]) -> dict[str, Any]:
                          "wall_median_s": float(np.median([r["wall_s"] for r in finals])),
                          "per_seed_mps": [float(v) for v in speeds]}
     return table
-
-
-def _write_csv(path: Path, rows: list[dict[str, Any]]) -> None:
-    text = io.StringIO()
-    writer = csv.DictWriter(text, fieldnames=COLUMNS, lineterminator="\n")
-    writer.writeheader()
-    writer.writerows(rows)
-    atomic_write(path, text.getvalue().encode())
 
 
 def _plot(path: Path, rows: list[dict[str, Any]], methods: list[str], args: argparse.Namespace) -> None:

@@ -12,8 +12,6 @@ from its checkpoint.
 from __future__ import annotations
 
 import argparse
-import csv
-import io
 from pathlib import Path
 from typing import Any
 
@@ -22,7 +20,7 @@ import numpy as np
 from gaitgen.evolve.config import RunConfig
 from gaitgen.experiments.base import Experiment
 from gaitgen.options import positive, within
-from gaitgen.storage import atomic_write
+from gaitgen.storage import write_table
 
 COLUMNS = ("seed", "speed_mps", "distance_m", "drift_m", "drift_fraction", "yaw_rate_rps", "fell", "wall_s")
 
@@ -58,7 +56,7 @@ def run(args: argparse.Namespace, out_dir: Path) -> dict[str, Any]:
         rows.append({"seed": args.seed + k, "speed_mps": walk["speed_mps"], "distance_m": distance,
                      "drift_m": walk["drift_m"], "drift_fraction": walk["drift_m"] / max(abs(distance), 1e-9),
                      "yaw_rate_rps": walk["yaw_rate_rps"], "fell": bool(walk["fell"]), "wall_s": summary["wall_s"]})
-    _write_csv(out_dir / "seeds.csv", rows)
+    write_table(out_dir / "seeds.csv", COLUMNS, rows)
     figure = "yaw_rate_rps" if gait.turn else "speed_mps"
     values = np.array([gait.turn * r[figure] if gait.turn else r[figure] for r in rows])
     _plot(out_dir / "seeds.png", rows, values, f"{gait.name}: {args.optimizer}, {args.generations} generations, "
@@ -73,14 +71,6 @@ def run(args: argparse.Namespace, out_dir: Path) -> dict[str, Any]:
         "falls": sum(r["fell"] for r in rows),
         "runs": rows,
     }
-
-
-def _write_csv(path: Path, rows: list[dict[str, Any]]) -> None:
-    text = io.StringIO()
-    writer = csv.DictWriter(text, fieldnames=COLUMNS, lineterminator="\n")
-    writer.writeheader()
-    writer.writerows(rows)
-    atomic_write(path, text.getvalue().encode())
 
 
 def _plot(path: Path, rows: list[dict[str, Any]], values: np.ndarray, title: str, label: str) -> None:
