@@ -42,6 +42,17 @@ def _train(tmp: Path, action: str, steps: int = 2048, accelerometer: bool = Fals
     return path
 
 
+def _env_episode(policy, env: WalkEnv, options: dict | None = None) -> tuple[float, bool]:
+    """The policy's deterministic episode in the environment (reset with seed 0): its return, whether it fell."""
+    obs, _ = env.reset(seed=0, options=options)
+    total, done = 0.0, False
+    while not done:
+        obs, reward, terminated, truncated, _ = env.step(policy.predict(obs[None])[0])
+        total, done = total + reward, terminated or truncated
+    env.close()
+    return total, bool(terminated)
+
+
 @pytest.fixture(scope="module")
 def policies(tmp_path_factory) -> dict[str, Path]:
     tmp = tmp_path_factory.mktemp("policies")
@@ -53,15 +64,9 @@ def test_a_policys_replay_is_its_episode_in_the_environment(policies: dict[str, 
     policy = read_policy(policies[action])
     metrics, traj = replay(policy, EPISODE_S)
     assert traj.steps_simulated > 0
-    env = WalkEnv(action=action, episode_s=EPISODE_S, accelerometer=False)
-    obs, _ = env.reset(seed=0)
-    total, done = 0.0, False
-    while not done:
-        obs, reward, terminated, truncated, _ = env.step(policy.predict(obs[None])[0])
-        total, done = total + reward, terminated or truncated
-    env.close()
+    total, fell = _env_episode(policy, WalkEnv(action=action, episode_s=EPISODE_S, accelerometer=False))
     assert metrics.row(0)["fitness"] == pytest.approx(total, rel=1e-9, abs=1e-12)
-    assert bool(metrics.row(0)["fell"]) == bool(terminated)
+    assert bool(metrics.row(0)["fell"]) == fell
 
 
 def test_the_cpg_policy_starts_from_the_evolved_walk(tmp_path: Path) -> None:
@@ -156,13 +161,8 @@ def test_a_walk_engine_policy_observes_the_command_in_replay_as_in_training(tmp_
     metrics, _ = replay(policy, EPISODE_S)
     config = policy.episode(EPISODE_S)
     env = WalkEnv(gait="walk", action="joints", episode_s=EPISODE_S, accelerometer=False)
-    obs, _ = env.reset(seed=0, options={"commands": config.commands})
+    total, _ = _env_episode(policy, env, {"commands": config.commands})
     assert env.batch.score.schedules[0] == config.commands
-    total, done = 0.0, False
-    while not done:
-        obs, reward, terminated, truncated, _ = env.step(policy.predict(obs[None])[0])
-        total, done = total + reward, terminated or truncated
-    env.close()
     assert metrics.row(0)["fitness"] == pytest.approx(total, rel=1e-9, abs=1e-12)
 
 

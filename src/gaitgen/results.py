@@ -52,9 +52,11 @@ class Result:
     def oscillator(self) -> str:
         return self.genome.kind
 
+    kind = "result"  # a trained policy's stand-in (`envs.policy.PolicyResult`) says "policy"
+
     @property
     def name(self) -> str:
-        return self.path.stem if self.path.stem != "best" else self.path.parent.name
+        return file_name(self.path, "best")
 
     @property
     def settle_s(self) -> float:
@@ -103,6 +105,12 @@ class Result:
                              "on the sensors and cannot be computed ahead (replay it instead)")
         config = config.for_gait(self.gait)
         return np.concatenate(list(command_chunks(robot, self.controller(robot, config), config)), axis=1)[0]
+
+
+def file_name(path: Path, generic: str) -> str:
+    """What a result or policy file is called: its stem, or its folder's name for the generic one
+    (`runs/frontal-1/best.json` is `frontal-1`)."""
+    return path.stem if path.stem != generic else path.parent.name
 
 
 def gait_episode(gait: Gait, settle_s: float, seconds: float, command=None, name: str = "") -> EpisodeConfig:

@@ -45,7 +45,7 @@ def cmd_replay(args: argparse.Namespace) -> None:
     result = result_of(args, Path(args.result), policy=True)
     video, table, command = args.video, args.csv, args.command
     result.episode(1.0, command)  # a command for a gait that takes none, or outside the box: one line first
-    if table is not None and getattr(result, "kind", "") == "policy":
+    if table is not None and result.kind == "policy":
         raise UsageError(f"replay --csv tabulates a gait's commands; {result.name} is a trained policy")
     if table is not None:  # one replay gives the metrics, the table and the video
         metrics, traj, commands = replay_commands(result, args.seconds, command)

@@ -94,9 +94,9 @@ def result_of(args: argparse.Namespace, path, policy: bool = False):
     trained policy's file (`envs.policy`) too, for the commands that can run one."""
     from gaitgen.results import read_result
 
-    if Path(path).suffix == ".json" and Path(path).is_file():
+    if policy and Path(path).suffix == ".json" and Path(path).is_file():  # only these commands import the envs
         from gaitgen.envs.policy import is_policy, read_policy
 
-        if policy and is_policy(Path(path)):
+        if is_policy(Path(path)):
             return read_policy(path, getattr(args, "robot", None))
     return read_result(path, getattr(args, "robot", None))

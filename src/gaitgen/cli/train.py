@@ -19,18 +19,19 @@ def cmd_train(args: argparse.Namespace) -> None:
         raise UsageError("gaitgen train needs the rl extra: pip install 'gaitgen[rl]' (torch's CPU build first)") from None
     from gaitgen.envs.batch import Setup, resolve
     from gaitgen.experiments.ppo import train
-    from gaitgen.robots import load, robot_key
+    from gaitgen.robots import DEFAULT_ROBOT, load, robot_key
 
-    robot = robot_key(args.robot) if args.robot else "nao-h25"
-    setup = Setup(robot=robot, gait=args.gait, action=args.action, episode_s=args.episode, worlds=args.worlds,
+    key = robot_key(args.robot) if args.robot else DEFAULT_ROBOT
+    setup = Setup(robot=key, gait=args.gait, action=args.action, episode_s=args.episode, worlds=args.worlds,
                   result=args.result, start_noise_rad=args.start_noise, accelerometer=False)
+    robot = load(key)
     try:
-        resolve(setup, load(robot))  # a gait, action or result that does not fit: one line, before anything runs
+        resolve(setup, robot)  # a gait, action or result that does not fit: one line, before anything runs
     except ValueError as error:
         raise UsageError(f"gaitgen train: {error}") from None
-    name = load(robot).biped.name
-    out = Path(args.out or f"runs/ppo-{'' if name == 'nao-h25' else name + '-'}{Path(args.gait).stem}-{args.action}"
-                           f"-s{args.seed}")
+    name = robot.biped.name
+    prefix = "" if name == DEFAULT_ROBOT else f"{name}-"
+    out = Path(args.out or f"runs/ppo-{prefix}{Path(args.gait).stem}-{args.action}-s{args.seed}")
 
     def report(row: dict[str, Any]) -> None:
         mean = f", mean return of the last episodes {row['mean_return']:.3f}" if row["mean_return"] is not None else ""

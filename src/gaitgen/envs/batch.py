@@ -171,7 +171,8 @@ class WalkBatch:
         self.score.restart(rows)
         robot, command = self.robot, self.gait.command
         for row, rng in zip(rows, rngs):
-            if command is not None:  # its own schedule, drawn as a generation's is
+            if command is not None:  # its own schedule, drawn as a generation's is (drawn even when one is
+                # given, so the generator's later draws, the world and start noise, are the same either way)
                 drawn = command.schedule(self.config.settle_s + self.config.episode_s, rng)
                 self.score.set_schedule(int(row), schedule if schedule is not None else drawn)
             world = self.worlds[int(rng.integers(len(self.worlds)))] if len(self.worlds) > 1 else self.worlds[0]

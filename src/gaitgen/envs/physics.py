@@ -33,9 +33,8 @@ OBSERVED = (mujoco.mjtSensor.mjSENS_TOUCH, mujoco.mjtSensor.mjSENS_ACCELEROMETER
 def observed_model(robot: RobotModel, world: World, accelerometer: bool = True) -> mujoco.MjModel:
     """`world.model(robot, sensors=True)` (bumps, scaled friction, masses and servo gains, a slope)
     with the accelerometer kept beside the touch sensors: only the sensors differ (a test steps both).
-    Without it (`accelerometer=False`) the model is the closed loop's own: MuJoCo computes the
-    accelerometer with a second dynamics pass (`mj_rnePostConstraint`) every step, which costs a
-    batch a large share of its physics."""
+    Without it (`accelerometer=False`) the model is the closed loop's own, touch sensors only (the
+    batch's rate was measured the same either way: docs/results.md, "Throughput")."""
     return world.model(robot, keep=OBSERVED if accelerometer else OBSERVED[:1])
 
 

@@ -30,7 +30,7 @@ from gaitgen.envs.batch import Setup, action_controller, bound, observation_keys
 from gaitgen.errors import UsageError
 from gaitgen.gaits import Gait
 from gaitgen.gaits.command import command_at
-from gaitgen.results import Result, checked_robot, gait_episode, versions
+from gaitgen.results import Result, checked_robot, file_name, gait_episode, versions
 from gaitgen.robots import RobotModel, load, robot_names
 from gaitgen.sensing.keys import sensor_keys
 from gaitgen.sensing.state import columns
@@ -87,17 +87,19 @@ class PolicyResult:
     robot: RobotModel
     gait: Gait
     base: Result | None  # the result a "cpg" policy modulates
+    training: EpisodeConfig  # the timeline it was trained on (its settle is every run's)
+    trained_task: Task  # the Task it was trained on, on its robot
     predict: Predict
     closed_loop = True  # it reads the sensors every tick
     kind = "policy"
 
     @property
     def name(self) -> str:
-        return self.path.stem if self.path.stem != "policy" else self.path.parent.name
+        return file_name(self.path, "policy")
 
     @property
     def settle_s(self) -> float:
-        return resolve(self.setup, self.robot)[2].settle_s
+        return self.training.settle_s
 
     def episode(self, seconds: float, command=None) -> EpisodeConfig:
         return gait_episode(self.gait, self.settle_s, seconds, command, f"policy {self.name}")
@@ -107,7 +109,7 @@ class PolicyResult:
         return None if self.gait.command is None else tuple(self.gait.command.default)
 
     def task(self, robot: RobotModel) -> Task:
-        return resolve(self.setup, robot)[3]
+        return self.trained_task if robot is self.robot else resolve(self.setup, robot)[3]
 
     def controller(self, robot: RobotModel, config: EpisodeConfig, rows: int = 1) -> PolicyController:
         return PolicyController(self.setup, robot, self.gait, self.base, config, rows, self.predict)
@@ -151,7 +153,7 @@ def read_policy(path: Path | str, robot: str | None = None) -> PolicyResult:
     model_robot = checked_robot(path, data, robot)
     try:
         setup = Setup(**data["setup"])
-        gait, base, _, _ = resolve(setup, model_robot)
+        gait, base, config, task = resolve(setup, model_robot)
     except (KeyError, TypeError, ValueError, UsageError) as error:
         raise UsageError(f"policy file {path}: bad setup ({error})") from None
     if load(setup.robot).biped.name != model_robot.biped.name:
@@ -170,7 +172,6 @@ def read_policy(path: Path | str, robot: str | None = None) -> PolicyResult:
     except ImportError:
         raise UsageError("a policy needs the rl extra: pip install 'gaitgen[rl]'") from None
     model = getattr(stable_baselines3, algorithm).load(str(model_path), device="cpu")
-    config = resolve(setup, model_robot)[2]
     probe = PolicyController(setup, model_robot, gait, base, config, 1, lambda obs: obs)
     sizes = (probe.observation_size, probe.inner.size)
     if (model.observation_space.shape, model.action_space.shape) != ((sizes[0],), (sizes[1],)):
@@ -178,5 +179,5 @@ def read_policy(path: Path | str, robot: str | None = None) -> PolicyResult:
                          f"gives {model.action_space.shape} actions, its setup {sizes[0]} and {sizes[1]}")
     if base is not None:
         data = {**data, "parameters": {"tau": base.tau}}  # the CPG's period: where robustness pushes
-    return PolicyResult(path, data, setup, model_robot, gait, base,
+    return PolicyResult(path, data, setup, model_robot, gait, base, config, task,
                         lambda obs: model.predict(obs, deterministic=True)[0])

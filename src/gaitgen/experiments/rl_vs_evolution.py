@@ -114,11 +114,15 @@ def _scored(method: str, seed: int, marks: list[dict[str, Any]], seconds: float)
     """Each mark's walk replayed over `seconds` from the keyframe; the best speed without a fall so far.
     The best walk is run again from `TRIALS` perturbed starts (no knife edges): its last row says how many
     it survived."""
+    from gaitgen.envs.policy import read_policy
     from gaitgen.playback.replay import replay, replay_trials
+    from gaitgen.results import read_result
 
     rows, best, best_walk = [], 0.0, None
+    evolved = read_result(marks[0]["out"] / "best.json") if marks and "genes" in marks[0] else None
     for mark in marks:
-        walk = _walk(mark)
+        walk = read_policy(mark["policy"]) if evolved is None else \
+            dataclasses.replace(evolved, genes=np.asarray(mark["genes"]))  # the champion at that mark
         metrics = replay(walk, seconds)[0].row(0)
         fell = bool(metrics["fell"] or metrics["failure"] is not None)
         if not fell and float(metrics["speed_mps"]) > best:
@@ -129,16 +133,6 @@ def _scored(method: str, seed: int, marks: list[dict[str, Any]], seconds: float)
     if rows:
         rows[-1]["trials_survived"] = replay_trials(best_walk, seconds, TRIALS, 1)["survived"] if best_walk else 0
     return rows
-
-
-def _walk(mark: dict[str, Any]):
-    """A mark's walk: a policy snapshot, or the evolve run's result with the champion's genes then."""
-    from gaitgen.envs.policy import read_policy
-    from gaitgen.results import read_result
-
-    if "policy" in mark:
-        return read_policy(mark["policy"])
-    return dataclasses.replace(read_result(mark["out"] / "best.json"), genes=np.asarray(mark["genes"]))
 
 
 def _table(rows: list[dict[str, Any]], methods: list[str]) -> dict[str, Any]:

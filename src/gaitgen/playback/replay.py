@@ -23,7 +23,7 @@ def replay(result: Result, seconds: float, keep_qpos: bool = False, command=None
     """Metrics (and the trajectories) of the result's gait over `seconds` of episode (a walk engine on its
     validation schedule, or on one `command` throughout). A trained policy (`envs.policy`) runs its
     controller in the closed loop; `Trajectories.steps_simulated` is the budget either spent."""
-    if getattr(result, "kind", "") == "policy":
+    if result.kind == "policy":
         config, task = result.episode(seconds, command), result.task(result.robot)
         traj = closed_loop(result.robot, result.controller(result.robot, config), config, task, keep_qpos=keep_qpos)
         return task.score(traj, config.commands), traj
@@ -39,7 +39,7 @@ def replay_trials(result: Result, seconds: float, count: int, seed: int, workers
     """The result from `count` perturbed starts over `seconds` (`sim.trials`: joint angles + N(0, 1e-4
     rad) drawn from (seed, k), the last with the solver's warm start kept): survived, and the median
     and minimum of speed, yaw rate and fitness."""
-    if getattr(result, "kind", "") == "policy":
+    if result.kind == "policy":
         config, task, robot = result.episode(seconds, command), result.task(result.robot), result.robot
         traj = simulate(robot, list(trial_worlds(count, [seed])), config, task, workers=workers,
                         controllers=lambda rows: result.controller(robot, config, len(rows)))
