@@ -183,3 +183,11 @@ def test_gaitgen_train_writes_a_policy_that_replays_and_continues(tmp_path: Path
                       (["train", "--action", "joints", "--out", str(out)], "other settings"),
                       (["train", "--budget", "0"], "--budget")):
         assert says in _refused(capsys, *bad)
+
+
+def test_the_experiment_trains_on_the_robot_it_is_given(tmp_path: Path, capsys) -> None:
+    out = tmp_path / "t1"
+    assert main(["experiment", "rl-vs-evolution", "--robot", "t1", "--methods", "ppo-cpg", "--budget", "0.03",
+                 "--runs", "1", "--marks", "1", "--envs", "2", "--validate", "1", "--out", str(out), "--json"]) == 0
+    capsys.readouterr()
+    assert json.loads((out / "ppo-cpg" / "s41" / "policy.json").read_text())["robot"] == "t1"

@@ -85,7 +85,8 @@ def _cma(args: argparse.Namespace, seed: int, budget_s: float, out: Path) -> lis
     from gaitgen.evolve.files import read_checkpoint
     from gaitgen.evolve.run import evolve
 
-    config = RunConfig(gait=args.gait, optimizer="cma", seed=seed, generations=10_000, budget_s=budget_s)
+    config = RunConfig(gait=args.gait, robot=_robot(args), optimizer="cma", seed=seed, generations=10_000,
+                       budget_s=budget_s)
     evolve(config, out, resume=(out / "checkpoint").exists())
     state = read_checkpoint(out / "checkpoint")
     history, archive = state["history"], state["archive"]
@@ -105,9 +106,17 @@ def _ppo(args: argparse.Namespace, method: str, seed: int, budget_s: float, out:
     from gaitgen.envs.batch import Setup
     from gaitgen.experiments.ppo import train
 
-    setup = Setup(gait=args.gait, action=method.removeprefix("ppo-"), start_noise_rad=1e-4, accelerometer=False)
+    setup = Setup(robot=_robot(args), gait=args.gait, action=method.removeprefix("ppo-"), start_noise_rad=1e-4,
+                  accelerometer=False)
     progress = train(setup, seed, budget_s, out, envs=args.envs, marks=args.marks)
     return [{**snap, "policy": out / snap["file"]} for snap in progress["snapshots"]]
+
+
+def _robot(args: argparse.Namespace) -> str:
+    """The robot both sides train on: `--robot` (the Nao by default)."""
+    from gaitgen.robots import DEFAULT_ROBOT, robot_key
+
+    return robot_key(args.robot) if getattr(args, "robot", None) else DEFAULT_ROBOT
 
 
 def _scored(method: str, seed: int, marks: list[dict[str, Any]], seconds: float) -> list[dict[str, Any]]:
