@@ -88,6 +88,21 @@ def test_the_champion_is_the_best_entry_that_survives_its_trials(robot) -> None:
         evaluator.close()
 
 
+def test_a_gait_that_asks_for_a_straight_walk_refuses_a_champion_that_strays(robot) -> None:
+    walk = read_result(WALK)
+    evaluator = Evaluator(robot, walk.gait, walk.oscillator, walk.episode(10), workers=2)
+    try:
+        entry = {"generation": 0, "genes": walk.genes.tolist(), "metrics": walk.data["metrics"],
+                 "validation": evaluator.nominal(walk.genes, 10.0).row(0)}
+        assert checker(evaluator, 21, 10.0, final=False)(entry)  # no share asked: it passes
+        share = entry["nominal"]["drift_m"] / entry["nominal"]["distance_m"]
+        assert 0 < share < 0.5
+        assert checker(evaluator, 21, 10.0, False, max_drift_share=2 * share)(entry)
+        assert not checker(evaluator, 21, 10.0, False, max_drift_share=share / 2)(entry)
+    finally:
+        evaluator.close()
+
+
 def test_trials_do_not_depend_on_the_workers(robot) -> None:
     result = read_result(WALK)
     rows = []

@@ -22,11 +22,13 @@ from gaitgen.gaits import Gait, Genome
 from gaitgen.robots import RobotModel
 from gaitgen.sensing.keys import fsr_key, inertial_key
 
-# A soft stop: swing and posture back to the stand pose together, smoothly, over this long. The
-# drive's Driver stops in 1 s (`control.steer.STOP_S`), but a deploy rests (crouches limp) right
-# after: the test walk deployed to naoqi-sim then toppled in 3 of 4 runs after a 1 s stop, 0 of 5
-# after a 2 s one (its momentum had not died out).
+# A soft stop: the swing fades out over STOP_S while the posture goes back to the stand pose over
+# STOP_POSTURE_S, each a smoothstep. A deploy rests (crouches) right after. The tests' walk stopped
+# from 98 phases in naoqi-sim's physics (tests/test_stop.py, seeds 0-99): both together over 2 s,
+# 16 stops fell forward as the fade ended (it kept its speed); the posture home over 0.75-1.5 s
+# under a 2-2.5 s swing, 2; under a 1.5 s swing, up to 9; under a 3 s one, 46.
 STOP_S = 2.0
+STOP_POSTURE_S = 1.5
 
 
 class GaitController:
@@ -49,13 +51,20 @@ class GaitController:
         if tick > 0:
             self.cpg.step(self._dt, s)
         self._tick = tick
-        fade = 1.0 if self._stop_tick is None else 1.0 - smoothstep((tick - self._stop_tick) * self._dt / STOP_S)
-        return self.shaper(tick, self.cpg.targets(), offset, fade)
+        if self._stop_tick is None:
+            return self.shaper(tick, self.cpg.targets(), offset)
+        elapsed = (tick - self._stop_tick) * self._dt
+        swing, posture = (1.0 - smoothstep(elapsed / span) for span in (STOP_S, STOP_POSTURE_S))
+        targets, about = self.cpg.targets(), self.cpg.offsets()
+        stand = self.shaper.stand[self.joint_ids]
+        return self.shaper(tick, stand + posture * (about - stand) + swing * (targets - about),
+                           None if offset is None else swing * offset)
 
     def stop(self) -> float:
-        """Begin the soft stop: the command goes back to the stand pose, swing and posture together
-        (a smoothstep over STOP_S: the output does not jump), as the drive's stop does: with the
-        swing faded out in the walking posture, a fast walk falls forward."""
+        """Begin the soft stop: the swing and the reflexes fade out over STOP_S, the posture goes
+        home to the stand pose over STOP_POSTURE_S (smoothsteps: the output does not jump). With the
+        swing faded out in the walking posture, a fast walk falls forward; with both together it
+        keeps too much of its speed at the end."""
         self._stop_tick = self._tick + 1
         return STOP_S
 

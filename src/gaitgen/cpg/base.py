@@ -46,6 +46,11 @@ class Oscillator(Protocol):
         """Joint targets now, (population, oscillators), not clipped to the joint ranges."""
         ...
 
+    def offsets(self) -> np.ndarray:
+        """The posture the output swings about now, (population, oscillators): a soft stop takes it
+        back to the stand pose on its own schedule, faster than the swing."""
+        ...
+
     def set_params(self, *, tau: ArrayLike | None = None, offset: ArrayLike | None = None) -> None:
         """Change parameters while running without a jump in the output.
 

@@ -80,6 +80,9 @@ class Fourier:
         angle = self._running_phase[:, None] + self._phase[:, :, 0]
         return np.angle(np.exp(1j * angle))
 
+    def offsets(self) -> np.ndarray:
+        return self._offset.value.copy()
+
     def targets(self) -> np.ndarray:
         angle = self._running_phase[:, None, None] * self._harmonics + self._phase
         swing = (self._amplitude.value * np.sin(angle)).sum(axis=2)

@@ -109,6 +109,9 @@ class LimitCycle:
         n = self._shape[1]
         return np.arctan2(self._z[:, :n], self._z[:, n:])
 
+    def offsets(self) -> np.ndarray:
+        return self._offset.value.copy()
+
     def targets(self) -> np.ndarray:
         return self._offset.value + self._z[:, : self._shape[1]]
 

@@ -5,6 +5,9 @@ their validation fitness) and the first that passes the checks is the champion:
 
 - its validation (30 s on the nominal floor from its generation's start) did not fall, nor do
   the same 30 s from the exact stand keyframe (`nominal`: what a replay of the result shows);
+- where the gait sets `max_drift_share` (`[fitness]` or its robot's table), that validation from the
+  keyframe strays sideways by at most that share of its distance: a walk that curves off its line
+  is not the straight walk asked for, however far it gets;
 - it survives `TRIALS` perturbed starts over the validation episode (`sim.trials`: joint angles
   off by 1e-4 rad, one with the solver's warm start kept): a walk that lives on one numerical
   trajectory only is no walk;
@@ -45,9 +48,13 @@ def ranked(archive: list[Entry]) -> list[Entry]:
     return scored + rest
 
 
-def checker(evaluator, seed: int, validate_s: float, final: bool) -> Callable[[Entry], bool]:
+def checker(evaluator, seed: int, validate_s: float, final: bool,
+            max_drift_share: float | None = None) -> Callable[[Entry], bool]:
     """The check of an entry (each part run once and stored in it): validation standing, trials
-    survived, the exact keyframe's 30 s standing and, when `final`, more trials and the long episode."""
+    survived, the exact keyframe's 30 s standing (and straightness, where the gait asks) and, when
+    `final`, more trials and the long episode."""
+    share = max_drift_share
+
     def trials(entry: Entry, name: str, count: int, key: list[int]) -> dict[str, Any]:
         if name not in entry:
             entry[name] = summary(evaluator.trials(np.asarray(entry["genes"]), validate_s, count,
@@ -57,7 +64,8 @@ def checker(evaluator, seed: int, validate_s: float, final: bool) -> Callable[[E
     def check(entry: Entry) -> bool:
         if entry["validation"]["fell"] or not passed(trials(entry, "trials", TRIALS, [])):
             return False
-        if nominal(evaluator, entry, validate_s)["fell"]:
+        view = nominal(evaluator, entry, validate_s)
+        if view["fell"] or (share is not None and view["drift_m"] > share * max(view["distance_m"], 0.0)):
             return False
         if not final:
             return True

@@ -152,7 +152,7 @@ def _generations(config: RunConfig, gait: Gait, genome: Genome, episode: Episode
         })
         write_csv(out / "history.csv", history)
         champion = _write_best(config, gait, genome, episode, archive, out,
-                               checker(evaluator, config.seed, config.validate_s, final=False), evaluator)
+                               checker(evaluator, config.seed, config.validate_s, False, gait.max_drift_share), evaluator)
         if time.perf_counter() - plotted >= PLOT_EVERY_S:
             _plot(history, out / "plots" / "fitness.png", config)
             plotted = time.perf_counter()
@@ -164,7 +164,7 @@ def _generations(config: RunConfig, gait: Gait, genome: Genome, episode: Episode
         score_holdout(evaluator, holdout_worlds(config.seed, gait, config.episode_s), archive)
     # the final choice: the checks of every generation and the long episode (`evolve/champion.py`)
     champion = _write_best(config, gait, genome, episode, archive, out,
-                           checker(evaluator, config.seed, config.validate_s, final=True), evaluator)
+                           checker(evaluator, config.seed, config.validate_s, True, gait.max_drift_share), evaluator)
     if history:  # the finished curve (the last generation, or where the budget ended the run)
         _plot(history, out / "plots" / "fitness.png", config)
     validation = champion["nominal"]  # the result file's: from the exact keyframe

@@ -142,6 +142,7 @@ def _parse(data: dict[str, Any], source: str, where: str) -> Gait:
         unmirrored=tuple(network.get("unmirrored", ())),
         turn={"left": 1.0, "right": -1.0}.get(fitness.get("turn", ""), 0.0),
         drift_weight=float(fitness.get("drift_weight", 0.0)),
+        max_drift_share=float(fitness["max_drift_share"]) if "max_drift_share" in fitness else None,
         mirror_phase_range=_range(genes["mirror_phase"], f"{where}genes.mirror_phase") if "mirror_phase" in genes else None,
         sprint=sprint_factors(data.get("sprint"), where),
         worlds=int(worlds.get("count", 1)), worlds_worst=int(worlds.get("worst", 0)),

@@ -66,6 +66,7 @@ class Gait:
     mirror_phase_range: tuple[float, float] | None = None  # [genes] mirror_phase: the mirror's lead is a gene
     sprint: tuple[float, ...] = ()  # [sprint]: the CPG tau's factor in each equal segment of an episode
     command: CommandBox | None = None  # [command]: a walk engine's velocity box and command genes
+    max_drift_share: float | None = None  # [fitness]: a champion's 30 s drift, at most this share of its distance
 
     @property
     def closed_loop(self) -> bool:

@@ -5,8 +5,8 @@ A gait file's gene ranges are written for the reference robot, the Nao. On anoth
 - offset ranges are cut to what the robot's joints reach (the T1's ankle pitch stops at -0.87 rad,
   the Nao's at -1.19), a follower's (offset_follows) so that with its leader's it stays inside;
 - a gait file may give any range for one robot in a `[robot.<name>]` table (tau, amplitude, offset),
-  and its heading penalty (`heading_weight`: a robot whose heading drifts more over 30 s than a
-  10 s training episode shows).
+  its heading penalty (`heading_weight`: a robot whose heading drifts more over 30 s than a
+  10 s training episode shows) and the drift a champion may show (`max_drift_share`).
 Then every joint must be the robot's and every offset within its joint's range (on the Nao a
 range outside is the file's mistake); each mistake is one line.
 """
@@ -41,6 +41,7 @@ def on_robot(gait: Gait, data: dict[str, Any], label: str, robot: RobotModel) ->
         amplitude_ranges={**gait.amplitude_ranges, **{j: tuple(map(float, r)) for j, r in own.get("amplitude", {}).items()}},
         offset_ranges={**gait.offset_ranges, **{j: tuple(map(float, r)) for j, r in own.get("offset", {}).items()}},
         heading_weight=float(own.get("heading_weight", gait.heading_weight)),
+        max_drift_share=float(own["max_drift_share"]) if "max_drift_share" in own else gait.max_drift_share,
     )
     if robot.biped.mjcf:  # not the reference robot: offsets cut to its joints' reach
         fitted = dataclasses.replace(fitted, offset_ranges=_reachable(fitted, robot, set(own.get("offset", {})), where))

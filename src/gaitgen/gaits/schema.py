@@ -13,6 +13,7 @@ from typing import Any
 from gaitgen.schemas import NAMES, NUMBER, PAIR, check_schema, table
 
 REFLEX_SIGNALS = ("AngleX", "AngleY", "GyroscopeX", "GyroscopeY", "GyroscopeZ")  # InertialSensor names
+SHARE = {"type": "number", "exclusiveMinimum": 0}  # of a distance (1: as much again)
 _JOINTPAIR = {"type": "array", "items": {"type": "string"}, "minItems": 2, "maxItems": 2}
 
 SCHEMA = table(
@@ -47,7 +48,7 @@ SCHEMA = table(
             ("tau", "amplitude", "offset"),
         ),
         "fitness": table({"heading_weight": {"type": "number", "minimum": 0}, "turn": {"enum": ["left", "right"]},
-                           "drift_weight": {"type": "number", "minimum": 0}}),
+                           "drift_weight": {"type": "number", "minimum": 0}, "max_drift_share": SHARE}),
         "worlds": table({
             "count": {"type": "integer", "minimum": 1},
             "worst": {"type": "integer", "minimum": 1},
@@ -75,6 +76,7 @@ SCHEMA = table(
             "amplitude": {"type": "object", "additionalProperties": {**PAIR, "items": {"type": "number", "minimum": 0}}},
             "offset": {"type": "object", "additionalProperties": PAIR},
             "heading_weight": {"type": "number", "minimum": 0},
+            "max_drift_share": SHARE,
         })},
         "feedback": table({
             "contact": table({"gain": {**PAIR, "items": {"type": "number", "minimum": 0}}, "phase": PAIR},
