@@ -156,3 +156,13 @@ def test_a_result_of_another_robot_is_refused(capsys) -> None:
 def test_naoqi_commands_are_the_naos(capsys) -> None:
     err = _refused(capsys, "naoqi-sim", "--robot", "t1", "--seconds", "1")
     assert "Nao only" in err
+
+
+def test_drive_by_gait_names_walks_the_robot_s_own_shipped_result(capsys) -> None:
+    assert main(["drive", "0:forward", "--robot", "t1", "--seconds", "4", "--json"]) == 0
+    run = json.loads(capsys.readouterr().out)
+    assert not run["fell"]
+    forward = run["segments"][0]
+    assert forward["command"] == "forward" and forward["vx"] > 0.2  # t1-frontal: the Nao's frontal is refused on the T1
+    err = _refused(capsys, "drive", "0:forward 3:left", "--robot", "t1")
+    assert "t1-lateral-left.json" in err and "known: forward, stop" in err

@@ -16,7 +16,8 @@ SCHEDULE_HELP = (
     "'0:forward@0.2 8:left 14:turn-left 20:stop 25:forward', the first at 0, times increasing; or a "
     "TOML file of [[segment]] tables (at = 0.0, command = \"forward\", speed = 0.2). Commands: forward, "
     "left, right, turn-left, turn-right (each a shipped result: frontal, lateral-left, lateral-right, "
-    "turn-left, turn-right; those not shipped are refused) and stop (the stand pose). Each takes @SPEED: "
+    "turn-left, turn-right; on another robot its own, t1-frontal for forward on the T1; those not shipped are "
+    "refused) and stop (the stand pose). Each takes @SPEED: "
     "m/s along its direction (rad/s for a turn), within the range its measured speed map covers")
 
 
@@ -61,16 +62,13 @@ def cmd_drive(args: argparse.Namespace) -> None:
 
 def _drive_gaits(args: argparse.Namespace) -> None:
     from gaitgen.drive.run import drive, segment_rows, shipped_speed_maps
-    from gaitgen.drive.schedule import check_length, default_seconds
-    from gaitgen.robots import DEFAULT_ROBOT
+    from gaitgen.drive.schedule import check_length, check_segments, default_seconds
 
     segments = args.schedule
     seconds = args.seconds if args.seconds is not None else default_seconds(segments)
     check_length(segments, seconds)
     robot = robot_of(args)
-    if robot.biped.name != DEFAULT_ROBOT:
-        raise UsageError(f"drive: a schedule of gait names drives the Nao's shipped gaits; on {robot.biped.name} drive "
-                         f"a walk engine with velocities ('T:VX,VY,YAW ...' --engine RESULT)")
+    segments = check_segments(list(segments), f"drive on {robot.biped.name}", robot.biped.name)  # its own results
     wanted = list(dict.fromkeys(s.command for s in segments if s.speed is not None))
     speeds = shipped_speed_maps(robot, wanted)
     run = drive(robot, segments, seconds, speeds, keep_qpos=args.video is not None)

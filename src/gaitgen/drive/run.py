@@ -99,7 +99,7 @@ def schedule_source(robot: RobotModel, segments: tuple[Segment, ...], seconds: f
             speeds[segment.command].scale(segment.speed)  # refuses a speed outside the shipped range
     dt = robot.biped.physics.control_period
     plan = {int(round(s.at / dt)): (s.command, s.speed) for s in segments}
-    named = union(commands or drive_commands(), {s.command for s in segments})
+    named = union(commands or drive_commands(robot.biped.name), {s.command for s in segments})
     return ScheduleController(robot, Driver(robot, blocks(named), speeds), plan, seconds)
 
 
@@ -135,20 +135,22 @@ def run_driver(robot: RobotModel, driver: Driver, plan: dict[int, tuple[str, flo
         return engine.simulate(chunks, config, Task.of(robot), keep_qpos=keep_qpos, population=1)
 
 
-_MEASURED: dict[str, SpeedMap] = {}
+_MEASURED: dict[tuple[str, str], SpeedMap] = {}  # by (robot, command)
 
 
 def shipped_speed_maps(robot: RobotModel, names: list[str]) -> dict[str, SpeedMap]:
     """The speed maps of the shipped commands named, each measured once a process."""
-    _MEASURED.update(speed_maps(robot, [n for n in dict.fromkeys(names) if n not in _MEASURED]))
-    return {name: _MEASURED[name] for name in names}
+    key = robot.biped.name
+    fresh = speed_maps(robot, [n for n in dict.fromkeys(names) if (key, n) not in _MEASURED])
+    _MEASURED.update({(key, name): found for name, found in fresh.items()})
+    return {name: _MEASURED[key, name] for name in names}
 
 
 def speed_maps(robot: RobotModel, names: list[str], commands: Mapping[str, Result] | None = None) -> dict[str, SpeedMap]:
     """The speed map of each named command, all measured in one batch: each knob of KNOBS on the grid
     of SPEED_SCALES, a replay each (the gait's own settle from the stand pose, then MAP_S); the map
     kept is the knob whose monotone part spans the widest range of speeds."""
-    commands = commands or drive_commands()
+    commands = commands or drive_commands(robot.biped.name)
     if not names:
         return {}
     config = EpisodeConfig(episode_s=MAP_S, settle_s=max(commands[n].settle_s for n in names))
@@ -203,7 +205,7 @@ def monotone(name: str, knob: str, scales: np.ndarray, speeds: np.ndarray, unit:
 def drive(robot: RobotModel, segments: tuple[Segment, ...], seconds: float, speeds: dict[str, SpeedMap],
           keep_qpos: bool = False) -> DriveRun:
     """Walk the schedule for `seconds`; every speed is checked against its map before anything runs."""
-    commands = drive_commands()
+    commands = drive_commands(robot.biped.name)
     source = schedule_source(robot, segments, seconds, speeds, commands)
     traj = run_driver(robot, source.driver, source.plan, seconds, keep_qpos)
     return DriveRun(segments, seconds, traj, commands, speeds)

@@ -8,7 +8,8 @@
     command = "forward"
     speed = 0.2          # optional, m/s along the gait's direction (rad/s for a turn)
 
-Commands are the shipped limit-cycle results of COMMAND_RESULTS (a closed-loop one with its reflexes; a command whose result is not
+Commands are the robot's shipped limit-cycle results of COMMAND_RESULTS (a closed-loop one with its
+reflexes; on another robot than the Nao its own, `t1-frontal`; a command whose result is not
 shipped is unknown) and `stop`. Everything that can be checked without simulating is checked
 here (`read_schedule`), so argparse refuses a bad schedule before anything runs; the speed
 ranges need the speed maps and are checked by `gaitgen.drive.run` before anything is written.
@@ -26,10 +27,11 @@ from gaitgen.control.steer import MORPH_S, STOP, STOP_S
 from gaitgen.errors import UsageError
 from gaitgen.options import MAX_SECONDS, out_of_bounds
 from gaitgen.results import Result, read_result, shipped_results
+from gaitgen.robots import DEFAULT_ROBOT
 
 COMMAND_RESULTS = {"forward": "frontal", "left": "lateral-left", "right": "lateral-right",
                    "turn-left": "turn-left", "turn-right": "turn-right", "forward-feedback": "frontal-feedback"}
-"""Drive command -> shipped result (src/gaitgen/gaits/results/NAME.json)."""
+"""Drive command -> shipped result (src/gaitgen/gaits/results/NAME.json; ROBOT-NAME.json on another robot)."""
 SPEED_COMMANDS = ("forward", "left", "right", "turn-left", "turn-right")
 """The commands that take @SPEED (m/s along their gait's direction, rad/s for a turn, through a measured speed map)."""
 TICK_S = 0.01  # the control tick: a segment starts on one
@@ -43,13 +45,20 @@ class Segment:
     speed: float | None = None
 
 
-@lru_cache(maxsize=1)
-def drive_commands() -> dict[str, Result]:
-    """The commands available now: each of COMMAND_RESULTS whose result is shipped and of
-    limit-cycle oscillators (what one union network can hold)."""
+def result_name(command: str, robot: str = DEFAULT_ROBOT) -> str:
+    """The shipped result a command drives on `robot` (by the robot's name)."""
+    name = COMMAND_RESULTS[command]
+    return name if robot == DEFAULT_ROBOT else f"{robot}-{name}"
+
+
+@lru_cache(maxsize=4)
+def drive_commands(robot: str = DEFAULT_ROBOT) -> dict[str, Result]:
+    """The commands available now on `robot` (by name): each of COMMAND_RESULTS whose result is
+    shipped for it and of limit-cycle oscillators (what one union network can hold)."""
     shipped = shipped_results()
     out = {}
-    for command, name in COMMAND_RESULTS.items():
+    for command in COMMAND_RESULTS:
+        name = result_name(command, robot)
         if name in shipped:
             result = read_result(name)
             if result.oscillator == "limit-cycle":
@@ -57,8 +66,8 @@ def drive_commands() -> dict[str, Result]:
     return out
 
 
-def known() -> tuple[str, ...]:
-    return (*drive_commands(), STOP)
+def known(robot: str = DEFAULT_ROBOT) -> tuple[str, ...]:
+    return (*drive_commands(robot), STOP)
 
 
 def read_schedule(text: str) -> tuple[Segment, ...]:
@@ -108,12 +117,12 @@ def parse_table(data: dict, where: str) -> tuple[Segment, ...]:
     return check_segments(segments, f"schedule file {where}")
 
 
-def check_segments(segments: list[Segment], where: str) -> tuple[Segment, ...]:
-    """Known commands, @speed only where it means something, times from 0 and increasing."""
-    names = known()
+def check_segments(segments: list[Segment], where: str, robot: str = DEFAULT_ROBOT) -> tuple[Segment, ...]:
+    """Known commands (on `robot`, by name), @speed only where it means something, times from 0 and increasing."""
+    names = known(robot)
     for segment in segments:
         if segment.command not in names:
-            missing = COMMAND_RESULTS.get(segment.command)
+            missing = result_name(segment.command, robot) if segment.command in COMMAND_RESULTS else None
             why = f"; it needs the shipped result {missing}.json, not present" if missing else ""
             raise UsageError(f"{where}: unknown command {segment.command!r} at {segment.at:g} s "
                              f"(known: {', '.join(names)}{why})")
@@ -129,7 +138,7 @@ def check_segments(segments: list[Segment], where: str) -> tuple[Segment, ...]:
             raise UsageError(f"{where}: times must increase (by a {TICK_S * 1000:g} ms tick at least): {after.command} "
                              f"at {after.at:g} s comes after {before.command} at {before.at:g} s")
     for k, (segment, after) in enumerate(zip(segments, segments[1:])):
-        needed, what = switch_s(segments[k - 1] if k else None, segment)
+        needed, what = switch_s(segments[k - 1] if k else None, segment, robot)
         if after.at - segment.at < needed - 1e-9:
             raise UsageError(f"{where}: {_label(segment)} at {segment.at:g} s lasts {after.at - segment.at:g} s, less "
                              f"than its switch takes ({needed:g} s: {what}); start {after.command} at "
@@ -137,14 +146,14 @@ def check_segments(segments: list[Segment], where: str) -> tuple[Segment, ...]:
     return tuple(segments)
 
 
-def switch_s(before: Segment | None, segment: Segment) -> tuple[float, str]:
+def switch_s(before: Segment | None, segment: Segment, robot: str = DEFAULT_ROBOT) -> tuple[float, str]:
     """How long `steer.Driver`'s switch into `segment` takes after `before` (None: the start, standing),
     and what it is: a segment cut shorter would hand the next one a half-done morph, unmeasured."""
     if segment.command == STOP:
         if before is None or before.command == STOP:
             return 0.0, "none"
         return STOP_S, f"the swing out and the stand posture over {STOP_S:g} s"
-    fade_in = drive_commands()[segment.command].settle_s
+    fade_in = drive_commands(robot)[segment.command].settle_s
     if before is None or before.command == STOP:
         return fade_in, f"{segment.command} fades in over its settle"
     if before.command != segment.command:

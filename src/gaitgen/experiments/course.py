@@ -156,7 +156,7 @@ def run(args: argparse.Namespace, out: Path) -> dict[str, Any]:
     engine, _ = engine_of(result, 1, seconds)
     robot = result.robot
     dt = robot.biped.physics.control_period
-    commands = drive_commands()
+    commands = drive_commands(robot.biped.name)
     missing = [name for name in ("forward", "turn-left", "turn-right") if name not in commands]
     if missing:
         raise UsageError(f"experiment course: the drive needs the shipped results of {', '.join(missing)}")

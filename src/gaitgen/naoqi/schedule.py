@@ -50,7 +50,7 @@ def spans(segments: tuple[Segment, ...], dt: float, commands: Mapping[str, Resul
 def schedule_plan(robot: RobotModel, segments: tuple[Segment, ...], seconds: float, speeds: dict[str, SpeedMap],
                   commands: Mapping[str, Result] | None = None) -> ScheduleController:
     """The schedule's controller for a deploy, once its whole stream has passed `check_stream` (refused: UsageError)."""
-    commands = commands or drive_commands()
+    commands = commands or drive_commands(robot.biped.name)
     probe = schedule_source(robot, segments, seconds, speeds, commands)
     wanted, sent = stream(probe)
     check_stream(robot, wanted, sent, spans(segments, probe.dt, commands, probe.ticks))
