@@ -1,5 +1,7 @@
 """Perturbed starts: a champion that lives on one numerical trajectory is found and passed over.
 
+tests/data/t1-fast-frontal.json is a real result too: the T1's walk as shipped before champions were
+checked for straightness and stopping (0.483 m/s; it falls forward from every soft stop).
 tests/data/knife-edge-frontal.json is a real result: `gaitgen evolve frontal --seed 21` as it was
 shipped before champions were checked from perturbed starts (MuJoCo 4.0.1); it walks 30 s from the
 exact stand keyframe and falls from most starts 1e-4 rad away.
@@ -7,6 +9,7 @@ exact stand keyframe and falls from most starts 1e-4 rad away.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -14,7 +17,7 @@ import mujoco
 import numpy as np
 
 from gaitgen.cli import main
-from gaitgen.evolve.champion import champion, checker
+from gaitgen.evolve.champion import STOP_STAND_S, STOP_WALKS_S, champion, checker
 from gaitgen.results import read_result
 from gaitgen.sim.evaluate import Evaluator
 from gaitgen.sim.state import Start, initial_states
@@ -24,6 +27,7 @@ from gaitgen.sim.worlds import World, simulate
 DATA = Path(__file__).parent / "data"
 KNIFE = DATA / "knife-edge-frontal.json"
 WALK = DATA / "frontal-walk.json"
+FAST_T1 = DATA / "t1-fast-frontal.json"
 
 
 def test_a_start_moves_the_joint_angles_only_and_by_its_own_draw(robot) -> None:
@@ -97,10 +101,28 @@ def test_a_gait_that_asks_for_a_straight_walk_refuses_a_champion_that_strays(rob
         assert checker(evaluator, 21, 10.0, final=False)(entry)  # no share asked: it passes
         share = entry["nominal"]["drift_m"] / entry["nominal"]["distance_m"]
         assert 0 < share < 0.5
-        assert checker(evaluator, 21, 10.0, False, max_drift_share=2 * share)(entry)
-        assert not checker(evaluator, 21, 10.0, False, max_drift_share=share / 2)(entry)
+        for asked, passes in ((2 * share, True), (share / 2, False)):
+            gait = dataclasses.replace(walk.gait, max_drift_share=asked)
+            assert checker(evaluator, 21, 10.0, False, gait)(entry) is passes
     finally:
         evaluator.close()
+
+
+def test_a_gait_that_must_stop_refuses_a_champion_that_falls_when_it_stops(robot) -> None:
+    for result, stands in ((read_result(WALK), True), (read_result(FAST_T1), False)):
+        evaluator = Evaluator(result.robot, result.gait, result.oscillator, result.episode(10), workers=2)
+        try:
+            entry = {"generation": 0, "genes": result.genes.tolist(), "metrics": result.data["metrics"],
+                     "validation": evaluator.nominal(result.genes, 10.0).row(0)}
+            assert not entry["validation"]["fell"]  # both walk
+            gait = dataclasses.replace(result.gait, must_stop=True)
+            assert checker(evaluator, 21, 10.0, False, gait)(entry) is stands
+            falls = entry["stops"]["fall_time_s"]
+            assert len(falls) == len(STOP_WALKS_S) and entry["stops"]["stood"] is stands
+            if not stands:  # each copy fell after its own stop began, not before
+                assert all(w < f < w + STOP_STAND_S for w, f in zip(STOP_WALKS_S, falls))
+        finally:
+            evaluator.close()
 
 
 def test_trials_do_not_depend_on_the_workers(robot) -> None:

@@ -283,3 +283,13 @@ def test_bad_input_is_refused_in_one_line_and_nothing_runs(args, needle) -> None
     assert done.returncode == 2 and done.stdout == "", (done.stdout, done.stderr)
     err = done.stderr.strip()
     assert len(err.splitlines()) == 1 and err.startswith("error: ") and needle in err, err
+
+
+def test_a_walk_engine_gait_that_asks_for_a_soft_stop_check_is_refused(tmp_path) -> None:
+    text = (Path(__file__).resolve().parents[1] / "src" / "gaitgen" / "gaits" / "walk.toml").read_text()
+    gait = tmp_path / "walk-stop.toml"
+    assert "[fitness]" not in text
+    gait.write_text(text + "\n[fitness]\nmust_stop = true\n")
+    done = run("evolve", str(gait), "--generations", "1", "--out", str(tmp_path / "run"), timeout=60)
+    assert done.returncode == 2 and "must_stop: a walk engine stops on its (0, 0, 0) command" in done.stderr
+    assert not (tmp_path / "run").exists()

@@ -127,10 +127,11 @@ def gait_episode(gait: Gait, settle_s: float, seconds: float, command=None, name
 def result_data(*, robot: RobotModel, gait: Gait, genome: Genome, genes: np.ndarray, run: dict[str, Any], generation: int,
                 metrics: dict[str, Any], validation: dict[str, Any], episode: EpisodeConfig,
                 validation_s: float, holdout: dict[str, Any] | None = None, trials: dict[str, Any] | None = None,
-                long: dict[str, Any] | None = None) -> dict[str, Any]:
+                long: dict[str, Any] | None = None, stops: dict[str, Any] | None = None) -> dict[str, Any]:
     """The JSON of a result; `run` holds the run's settings (optimizer, seed, population); `holdout`
     the champion's score in held-out worlds, when it was chosen there; `trials` what it did from
-    perturbed starts over the validation episode, `long` over the long episode (`evolve/champion.py`)."""
+    perturbed starts over the validation episode, `long` over the long episode, `stops` its stop
+    check, where its gait asks for one (`evolve/champion.py`)."""
     params = {name: float(column[0]) for name, column in genome.decode(np.asarray(genes)[None]).items()}
     resolved = offsets(gait, {k: np.array([v]) for k, v in params.items()})
     return {
@@ -153,6 +154,7 @@ def result_data(*, robot: RobotModel, gait: Gait, genome: Genome, genes: np.ndar
         "metrics": metrics,
         "validation": {"episode_s": validation_s, **validation, **({"trials": trials} if trials else {})},
         **({"long_episode": long} if long else {}),
+        **({"stops": stops} if stops else {}),
         **({"holdout": holdout} if holdout else {}),
     }
 

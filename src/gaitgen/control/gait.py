@@ -43,7 +43,7 @@ class GaitController:
         self.rows = cpg.shape[0]
         self.shaper = CommandShaper(robot, joint_ids, self.rows, config.settle_s)
         self._dt = robot.biped.physics.control_period
-        self._stop_tick: int | None = None  # the tick a soft stop began (None: walking)
+        self._stop_tick: np.ndarray | None = None  # each row's tick its soft stop begins (None: all walking)
         self._tick = 0
 
     def __call__(self, tick: int, readings: np.ndarray | None) -> np.ndarray:
@@ -53,7 +53,7 @@ class GaitController:
         self._tick = tick
         if self._stop_tick is None:
             return self.shaper(tick, self.cpg.targets(), offset)
-        elapsed = (tick - self._stop_tick) * self._dt
+        elapsed = (tick - self._stop_tick)[:, None] * self._dt  # < 0: that row still walks
         swing, posture = (1.0 - smoothstep(elapsed / span) for span in (STOP_S, STOP_POSTURE_S))
         targets, about = self.cpg.targets(), self.cpg.offsets()
         stand = self.shaper.stand[self.joint_ids]
@@ -65,8 +65,13 @@ class GaitController:
         home to the stand pose over STOP_POSTURE_S (smoothsteps: the output does not jump). With the
         swing faded out in the walking posture, a fast walk falls forward; with both together it
         keeps too much of its speed at the end."""
-        self._stop_tick = self._tick + 1
+        self.stop_at(np.full(self.rows, self._tick + 1))
         return STOP_S
+
+    def stop_at(self, ticks: np.ndarray) -> None:
+        """Each row's soft stop begins at its own tick (a champion's stop check stops copies of one
+        walk at several phases in one batch)."""
+        self._stop_tick = np.asarray(ticks, dtype=int).reshape(self.rows)
 
 
 def reading_keys(gait: Gait) -> tuple[str, ...]:

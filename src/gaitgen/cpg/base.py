@@ -108,9 +108,10 @@ def check_dt(dt: float) -> None:
         raise ValueError(f"dt must be > 0, got {dt}")
 
 
-def smoothstep(u: float) -> float:
-    """0 -> 1 with zero slope at both ends, so a ramp neither starts nor ends with a kink."""
-    u = min(max(u, 0.0), 1.0)
+def smoothstep(u):
+    """0 -> 1 with zero slope at both ends, so a ramp neither starts nor ends with a kink (a number or
+    each element of an array)."""
+    u = np.clip(u, 0.0, 1.0)
     return u * u * (3.0 - 2.0 * u)
 
 

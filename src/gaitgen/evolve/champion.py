@@ -8,6 +8,10 @@ their validation fitness) and the first that passes the checks is the champion:
 - where the gait sets `max_drift_share` (`[fitness]` or its robot's table), that validation from the
   keyframe strays sideways by at most that share of its distance: a walk that curves off its line
   is not the straight walk asked for, however far it gets;
+- where the gait sets `must_stop`, copies of it that walk `STOP_WALKS_S` (four phases of a step)
+  and then stop softly (`GaitController.stop`, as deploy and the drive do) all stand until
+  `STOP_STAND_S` after the longest walk: a walk that cannot stop is no walk to deploy (the T1's
+  fastest walks fall forward when they stop);
 - it survives `TRIALS` perturbed starts over the validation episode (`sim.trials`: joint angles
   off by 1e-4 rad, one with the solver's warm start kept): a walk that lives on one numerical
   trajectory only is no walk;
@@ -35,6 +39,8 @@ from gaitgen.sim.trials import TRIAL_KEY, TRIALS, passed, summary
 LONG_S = 120.0  # a champion's last check: this long in the nominal world without a fall
 FINAL_TRIALS = 20  # perturbed starts of the final champion
 FINAL_KEY = 1  # beside (seed, generation, TRIAL_KEY): the final trials' own draws
+STOP_WALKS_S = (6.0, 6.15, 6.3, 6.45)  # a stop check's walks before their soft stops
+STOP_STAND_S = 4.0  # and how long after the longest walk each must stand (its stop takes 2 s)
 
 Entry = dict[str, Any]
 
@@ -48,12 +54,12 @@ def ranked(archive: list[Entry]) -> list[Entry]:
     return scored + rest
 
 
-def checker(evaluator, seed: int, validate_s: float, final: bool,
-            max_drift_share: float | None = None) -> Callable[[Entry], bool]:
-    """The check of an entry (each part run once and stored in it): validation standing, trials
-    survived, the exact keyframe's 30 s standing (and straightness, where the gait asks) and, when
-    `final`, more trials and the long episode."""
-    share = max_drift_share
+def checker(evaluator, seed: int, validate_s: float, final: bool, gait=None) -> Callable[[Entry], bool]:
+    """The check of an entry (each part run once and stored in it): validation standing, the stops
+    (where `gait` asks), trials survived, the exact keyframe's 30 s standing (and straightness, where
+    `gait` asks) and, when `final`, more trials and the long episode."""
+    share = None if gait is None else gait.max_drift_share
+    must_stop = gait is not None and gait.must_stop
 
     def trials(entry: Entry, name: str, count: int, key: list[int]) -> dict[str, Any]:
         if name not in entry:
@@ -62,7 +68,9 @@ def checker(evaluator, seed: int, validate_s: float, final: bool,
         return entry[name]
 
     def check(entry: Entry) -> bool:
-        if entry["validation"]["fell"] or not passed(trials(entry, "trials", TRIALS, [])):
+        if entry["validation"]["fell"] or (must_stop and not stops(evaluator, entry)["stood"]):
+            return False
+        if not passed(trials(entry, "trials", TRIALS, [])):
             return False
         view = nominal(evaluator, entry, validate_s)
         if view["fell"] or (share is not None and view["drift_m"] > share * max(view["distance_m"], 0.0)):
@@ -76,6 +84,17 @@ def checker(evaluator, seed: int, validate_s: float, final: bool,
         return not entry["long"]["fell"]
 
     return check
+
+
+def stops(evaluator, entry: Entry) -> dict[str, Any]:
+    """The entry's stop check (run once, stored in it): each walk's length, its fall time after the
+    stop (None: it stood) and whether all stood."""
+    if "stops" not in entry:
+        metrics = evaluator.stops(np.asarray(entry["genes"]), STOP_WALKS_S, STOP_STAND_S)
+        falls = [row["fall_time_s"] if row["fell"] else None for row in map(metrics.row, range(len(STOP_WALKS_S)))]
+        entry["stops"] = {"walks_s": list(STOP_WALKS_S), "stand_s": STOP_STAND_S, "fall_time_s": falls,
+                          "stood": all(f is None for f in falls)}
+    return entry["stops"]
 
 
 def nominal(evaluator, entry: Entry, validate_s: float) -> dict[str, Any]:

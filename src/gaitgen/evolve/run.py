@@ -152,7 +152,7 @@ def _generations(config: RunConfig, gait: Gait, genome: Genome, episode: Episode
         })
         write_csv(out / "history.csv", history)
         champion = _write_best(config, gait, genome, episode, archive, out,
-                               checker(evaluator, config.seed, config.validate_s, False, gait.max_drift_share), evaluator)
+                               checker(evaluator, config.seed, config.validate_s, False, gait), evaluator)
         if time.perf_counter() - plotted >= PLOT_EVERY_S:
             _plot(history, out / "plots" / "fitness.png", config)
             plotted = time.perf_counter()
@@ -164,7 +164,7 @@ def _generations(config: RunConfig, gait: Gait, genome: Genome, episode: Episode
         score_holdout(evaluator, holdout_worlds(config.seed, gait, config.episode_s), archive)
     # the final choice: the checks of every generation and the long episode (`evolve/champion.py`)
     champion = _write_best(config, gait, genome, episode, archive, out,
-                           checker(evaluator, config.seed, config.validate_s, True, gait.max_drift_share), evaluator)
+                           checker(evaluator, config.seed, config.validate_s, True, gait), evaluator)
     if history:  # the finished curve (the last generation, or where the budget ended the run)
         _plot(history, out / "plots" / "fitness.png", config)
     validation = champion["nominal"]  # the result file's: from the exact keyframe
@@ -225,7 +225,7 @@ def _write_best(config: RunConfig, gait: Gait, genome: Genome, episode: EpisodeC
         gait=gait, genome=genome, genes=np.asarray(champion["genes"]), run=run, generation=champion["generation"],
         metrics=champion["metrics"], validation=validation, episode=episode,
         validation_s=config.validate_s, holdout=holdout, trials=reported_trials(champion),
-        long=champion.get("long")))
+        long=champion.get("long"), stops=champion.get("stops")))
     return champion
 
 

@@ -143,6 +143,7 @@ def _parse(data: dict[str, Any], source: str, where: str) -> Gait:
         turn={"left": 1.0, "right": -1.0}.get(fitness.get("turn", ""), 0.0),
         drift_weight=float(fitness.get("drift_weight", 0.0)),
         max_drift_share=float(fitness["max_drift_share"]) if "max_drift_share" in fitness else None,
+        must_stop=bool(fitness.get("must_stop", False)),
         mirror_phase_range=_range(genes["mirror_phase"], f"{where}genes.mirror_phase") if "mirror_phase" in genes else None,
         sprint=sprint_factors(data.get("sprint"), where),
         worlds=int(worlds.get("count", 1)), worlds_worst=int(worlds.get("worst", 0)),
@@ -175,6 +176,8 @@ def _validate(gait: Gait, label: str) -> None:
     if ("target" in data) == bool(gait.turn):
         raise UsageError(f"gait {label}: give either target (a walk's direction) or fitness.turn (a turning gait), "
                          f"{'not both' if gait.turn else 'one of them'}")
+    if gait.must_stop and gait.command is not None:
+        raise UsageError(f"gait {label}: fitness.must_stop: a walk engine stops on its (0, 0, 0) command, not a soft stop")
     for key, value in (("genes.mirror_phase", gait.mirror_phase_range), ("network.unmirrored", gait.unmirrored)):
         if value and not gait.mirror:
             raise UsageError(f"gait {label}: {key}: only means something with network.mirror = true")

@@ -67,6 +67,7 @@ class Gait:
     sprint: tuple[float, ...] = ()  # [sprint]: the CPG tau's factor in each equal segment of an episode
     command: CommandBox | None = None  # [command]: a walk engine's velocity box and command genes
     max_drift_share: float | None = None  # [fitness]: a champion's 30 s drift, at most this share of its distance
+    must_stop: bool = False  # [fitness]: a champion must come to stand from a soft stop (`evolve.champion`)
 
     @property
     def closed_loop(self) -> bool:

@@ -6,7 +6,8 @@ A gait file's gene ranges are written for the reference robot, the Nao. On anoth
   the Nao's at -1.19), a follower's (offset_follows) so that with its leader's it stays inside;
 - a gait file may give any range for one robot in a `[robot.<name>]` table (tau, amplitude, offset),
   its heading penalty (`heading_weight`: a robot whose heading drifts more over 30 s than a
-  10 s training episode shows) and the drift a champion may show (`max_drift_share`).
+  10 s training episode shows), the drift a champion may show (`max_drift_share`) and whether it
+  must be able to stop (`must_stop`).
 Then every joint must be the robot's and every offset within its joint's range (on the Nao a
 range outside is the file's mistake); each mistake is one line.
 """
@@ -42,7 +43,10 @@ def on_robot(gait: Gait, data: dict[str, Any], label: str, robot: RobotModel) ->
         offset_ranges={**gait.offset_ranges, **{j: tuple(map(float, r)) for j, r in own.get("offset", {}).items()}},
         heading_weight=float(own.get("heading_weight", gait.heading_weight)),
         max_drift_share=float(own["max_drift_share"]) if "max_drift_share" in own else gait.max_drift_share,
+        must_stop=bool(own.get("must_stop", gait.must_stop)),
     )
+    if fitted.must_stop and fitted.command is not None:
+        raise UsageError(f"{where}: robot.{robot.biped.name}.must_stop: a walk engine stops on its (0, 0, 0) command")
     if robot.biped.mjcf:  # not the reference robot: offsets cut to its joints' reach
         fitted = dataclasses.replace(fitted, offset_ranges=_reachable(fitted, robot, set(own.get("offset", {})), where))
     _check(fitted, where, robot)

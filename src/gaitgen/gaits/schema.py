@@ -48,7 +48,8 @@ SCHEMA = table(
             ("tau", "amplitude", "offset"),
         ),
         "fitness": table({"heading_weight": {"type": "number", "minimum": 0}, "turn": {"enum": ["left", "right"]},
-                           "drift_weight": {"type": "number", "minimum": 0}, "max_drift_share": SHARE}),
+                           "drift_weight": {"type": "number", "minimum": 0}, "max_drift_share": SHARE,
+                           "must_stop": {"type": "boolean"}}),
         "worlds": table({
             "count": {"type": "integer", "minimum": 1},
             "worst": {"type": "integer", "minimum": 1},
@@ -77,6 +78,7 @@ SCHEMA = table(
             "offset": {"type": "object", "additionalProperties": PAIR},
             "heading_weight": {"type": "number", "minimum": 0},
             "max_drift_share": SHARE,
+            "must_stop": {"type": "boolean"},
         })},
         "feedback": table({
             "contact": table({"gain": {**PAIR, "items": {"type": "number", "minimum": 0}}, "phase": PAIR},

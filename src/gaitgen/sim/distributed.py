@@ -155,6 +155,9 @@ class RayEvaluator:
     def nominal(self, genes: np.ndarray, episode_s: float) -> Metrics:
         return self._here().nominal(genes, episode_s)
 
+    def stops(self, genes: np.ndarray, walks_s: tuple[float, ...], stand_s: float) -> Metrics:
+        return self._here().stops(genes, walks_s, stand_s)
+
     def _here(self) -> Evaluator:
         if self._local is None:
             robot = load(self.spec.robot)

@@ -163,6 +163,25 @@ class Evaluator:
         self.steps_simulated += traj.steps_simulated
         return self.score(traj, config)
 
+    def stops(self, genes: np.ndarray, walks_s: tuple[float, ...], stand_s: float) -> Metrics:
+        """Copies of one candidate (genes (n,)) from the exact keyframe, copy k walking walks_s[k]
+        seconds before its soft stop (`GaitController.stop`), then standing to stand_s after the
+        longest walk: one metrics row a copy, in one batch (a fall is a stop that did not hold)."""
+        if self.gait.command is not None:
+            raise ValueError("a walk engine stops on its (0, 0, 0) command, not by a soft stop")
+        genes = np.repeat(np.atleast_2d(genes)[:1], len(walks_s), axis=0)
+        config = dataclasses.replace(self.config, episode_s=max(walks_s) + stand_s)
+        controller = self.controller(genes, config)
+        dt = self.robot.biped.physics.control_period
+        controller.stop_at(np.round((config.settle_s + np.asarray(walks_s)) / dt).astype(int))
+        if self.gait.closed_loop:
+            traj = closed_loop(self.robot, controller, config, self.task, self.engine.workers)
+        else:
+            traj = self.engine.simulate(command_chunks(self.robot, controller, config), config, self.task,
+                                        population=len(walks_s))
+        self.steps_simulated += traj.steps_simulated
+        return self.score(traj, config)
+
     def validate(self, index: int, episode_s: float) -> Metrics:
         """Candidate `index` of the last call over `episode_s` seconds in the first world of the call
         (the nominal floor, from the generation's start: the exact keyframe when the call had no
