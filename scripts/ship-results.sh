@@ -25,6 +25,11 @@ evolve() {  # evolve [ROBOT:]GAIT SEED OUT: a fresh run, or the rest of a killed
   local gait=$1
   if [[ $gait == *:* ]]; then options="$options --robot ${gait%%:*}"; gait=${gait#*:}; fi
   set -- "$gait" "$2" "$3"
+  if [ -f "$3/checkpoint" ] && ! cmp -s "$3/gait.toml" "src/gaitgen/gaits/$1.toml"; then
+    # a resume evolves the run's own copy of the gait: an edited gait file starts the run again
+    echo "ship-results: src/gaitgen/gaits/$1.toml changed since $3 was started: starting it again" >&2
+    rm -rf "$3"
+  fi
   if [ -f "$3/checkpoint" ]; then
     # shellcheck disable=SC2086
     .venv/bin/gaitgen evolve "$1" --seed "$2" $options --out "$3" --resume

@@ -159,9 +159,9 @@ def test_naoqi_commands_are_the_naos(capsys) -> None:
 
 
 def test_drive_by_gait_names_walks_the_robot_s_own_shipped_result(capsys) -> None:
-    assert main(["drive", "0:forward", "--robot", "t1", "--seconds", "4", "--json"]) == 0
+    assert main(["drive", "0:forward 5:stop", "--robot", "t1", "--seconds", "9", "--json"]) == 0
     run = json.loads(capsys.readouterr().out)
-    assert not run["fell"]
+    assert not run["fell"]  # it stops and stands: its champion was checked for that (`must_stop`)
     forward = run["segments"][0]
     assert forward["command"] == "forward" and forward["vx"] > 0.2  # t1-frontal: the Nao's frontal is refused on the T1
     err = _refused(capsys, "drive", "0:forward 3:left", "--robot", "t1")
