@@ -104,9 +104,11 @@ def test_a_run_resumes_its_own_gait_from_any_directory(tmp_path: Path, capsys, m
     (tmp_path / "b" / "mine.toml").write_text(mine.replace("alpha = 2.0", "alpha = 3.0"))
     monkeypatch.chdir(tmp_path / "b")
     assert main(["evolve", "--out", str(out), "--resume", "--generations", "3", "--json"]) == 0
-    capsys.readouterr()
+    err = capsys.readouterr().err  # and says so: the file here is another
+    assert "has changed since" in err and "the resume evolves the run's own copy" in err
     best = json.loads((out / "best.json").read_text())
     assert best["gait"]["toml"] == mine and best["gait"]["name"] == "mine"
     monkeypatch.chdir(tmp_path)  # and where no such file exists at all
     assert main(["evolve", "--out", str(out), "--resume", "--generations", "4", "--json"]) == 0
-    assert json.loads(capsys.readouterr().out)["generations"] == 4
+    done = capsys.readouterr()
+    assert json.loads(done.out)["generations"] == 4 and "has changed" not in done.err

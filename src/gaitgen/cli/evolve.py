@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import signal
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -65,6 +66,7 @@ def cmd_evolve(args: argparse.Namespace) -> None:
     out = Path(args.out or default_out(config))
     if args.resume:
         config = resumed_config(out, given)
+        _note_edited_gait(config.gait, out)
     try:
         with _CtrlC() as ctrl_c, GenerationBar(config.generations) as bar:
             def report(progress) -> None:
@@ -93,6 +95,21 @@ def cmd_evolve(args: argparse.Namespace) -> None:
         print(f"replay it: gaitgen replay {s['best']} --seconds 30 --video {s['out']}/walk.mp4")
 
     emit(summary, args.json, human)
+
+
+def _note_edited_gait(gait: str, out: Path) -> None:
+    """A resume evolves the run's own copy of its gait file: say so on stderr when the file has changed since."""
+    from gaitgen.evolve.run import GAIT_FILE
+    from gaitgen.gaits import load_gait
+
+    saved = out / GAIT_FILE
+    try:
+        current = load_gait(gait).source
+    except UsageError:  # the path it was started with may not be there (or mean the same) from here
+        return
+    if saved.is_file() and current != saved.read_text(encoding="utf-8"):
+        print(f"note: gait {gait} has changed since {out} was started; the resume evolves the run's own copy "
+              f"({saved}); start a new --out to evolve the edited file", file=sys.stderr)
 
 
 def _add_evolve(sub: argparse._SubParsersAction) -> None:
