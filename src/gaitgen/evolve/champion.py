@@ -9,7 +9,7 @@ their validation fitness) and the first that passes the checks is the champion:
   keyframe strays sideways by at most that share of its distance: a walk that curves off its line
   is not the straight walk asked for, however far it gets;
 - where the gait sets `must_stop`, copies of it that walk `STOP_WALKS_S` (four phases of a step)
-  and then stop softly (`GaitController.stop`, as deploy and the drive do) all stand until
+  and then stop softly (`GaitController.stop`, deploy's soft stop) all stand until
   `STOP_STAND_S` after the longest walk: a walk that cannot stop is no walk to deploy (the T1's
   fastest walks fall forward when they stop);
 - it survives `TRIALS` perturbed starts over the validation episode (`sim.trials`: joint angles
