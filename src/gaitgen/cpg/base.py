@@ -110,8 +110,9 @@ def check_dt(dt: float) -> None:
 
 def smoothstep(u):
     """0 -> 1 with zero slope at both ends, so a ramp neither starts nor ends with a kink (a number or
-    each element of an array)."""
-    u = np.clip(u, 0.0, 1.0)
+    each element of an array; a number stays a Python float: the shaper's blend calls it every tick,
+    where np.clip costs 4 us against 0.4)."""
+    u = np.clip(u, 0.0, 1.0) if isinstance(u, np.ndarray) else min(max(u, 0.0), 1.0)
     return u * u * (3.0 - 2.0 * u)
 
 
