@@ -67,9 +67,9 @@ class WalkEngine:
     def __call__(self, tick: int, readings: np.ndarray | None) -> np.ndarray:
         if self._schedule is not None and not self._stopping:
             self.wanted[:] = self._values[max(bisect.bisect_right(self._starts, tick * self._dt) - 1, 0)]
-        self.current += np.clip(self.wanted - self.current, -self._accel, self._accel)
+        self.current += np.minimum(np.maximum(self.wanted - self.current, -self._accel), self._accel)  # a clip
         idle = np.all(np.abs(self.wanted) <= IDLE * self._scale, axis=1)
-        self._gate = np.clip(self._gate + np.where(idle, -self._dt / STOP_S, self._dt / START_S), 0.0, 1.0)
+        self._gate = np.minimum(np.maximum(self._gate + np.where(idle, -self._dt / STOP_S, self._dt / START_S), 0.0), 1.0)
         self.cpg.set_command(self.current)
         s, offset = (None, None) if self.reflex is None else self.reflex(readings, self.cpg)
         if tick > 0:

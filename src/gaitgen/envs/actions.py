@@ -90,7 +90,7 @@ class JointTargets:
         self.targets = np.tile(self._stand, (rows, 1))
 
     def act(self, actions: np.ndarray) -> None:
-        self.targets = self._stand + JOINT_SCALE_RAD * np.clip(actions, -1.0, 1.0)
+        self.targets = self._stand + JOINT_SCALE_RAD * np.minimum(np.maximum(actions, -1.0), 1.0)  # a clip
 
     def observed(self) -> np.ndarray:
         return np.empty((self.rows, 0))

@@ -206,7 +206,7 @@ class WalkBatch:
         if isinstance(self.score, TrackingScore):  # the command of each row's next tick
             tick = np.minimum(self.ticks[rows], self.score.commands.shape[1] - 1)
             parts.append(self.score.commands[rows, tick])
-        return np.clip(np.concatenate(parts, axis=1), self.low, self.high).astype(np.float32)
+        return np.minimum(np.maximum(np.concatenate(parts, axis=1), self.low), self.high).astype(np.float32)  # a clip
 
     def step(self, actions: np.ndarray, live: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """One tick: every row's action in, the live rows (a sorted index) simulated. Their

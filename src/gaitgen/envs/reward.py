@@ -68,9 +68,7 @@ class EpisodeScore:
         """Rows `rows` ran tick `ticks` (rows,) into `states` (rows, substeps, nstate): their rewards
         (rows,); `terminated` (a fall, failed physics), `truncated` (the episode's end) and `potential` are updated."""
         c0 = ticks * self.substeps
-        shifted = states.copy()  # the checks expect every row's clock at one chunk start: step 0
-        shifted[:, :, 0] -= c0[:, None] * self.dt
-        stops = self._checks.check(shifted, 0)
+        stops = self._checks.check(states, c0)  # each row's clock from its own tick
         first = np.minimum(stops.first, self.substeps - 1)  # the step the episode ends at, else the tick's last
         broken = stops.ended & stops.broken[np.arange(rows.size), first]
         qpos = self.layout.qpos(states)

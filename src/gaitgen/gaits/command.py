@@ -41,6 +41,7 @@ class CommandBox:
     sigma: tuple[float, float, float] = (0.15, 0.15, 0.6)  # tracking fitness width per axis
     segment_s: tuple[float, float] = (2.0, 4.0)  # a training segment's length
     idle: float = 0.1  # share of training segments that command a stop
+    surface: float = 0.0  # share of the others drawn on the ellipsoid's surface: the box's edges
     accel: tuple[float, float, float] = (0.5, 0.3, 2.0)  # the engine's command slew, per s
     terms: tuple[tuple[str, str, str, tuple[float, float]], ...] = ()  # (joint | "tau", part, term, range)
 
@@ -88,11 +89,14 @@ class CommandBox:
         return np.where(u >= 0, u * np.asarray(self.high), -u * np.asarray(self.low))
 
     def draw(self, rng: np.random.Generator) -> np.ndarray:
-        """A command uniform in the inscribed ellipsoid (or a stop, with probability `idle`)."""
+        """A command uniform in the inscribed ellipsoid (or a stop, with probability `idle`; on its
+        surface with probability `surface`, where uniform draws rarely go and an engine trained on
+        them alone saturates). No draw for `surface` when it is 0: older schedules stay the same."""
         if rng.random() < self.idle:
             return np.zeros(3)
+        on_surface = self.surface > 0 and rng.random() < self.surface
         direction = rng.normal(size=3)
-        u = direction / np.linalg.norm(direction) * rng.random() ** (1 / 3)
+        u = direction / np.linalg.norm(direction) * (1.0 if on_surface else rng.random() ** (1 / 3))
         return self.centre + self.semi * u
 
     def schedule(self, seconds: float, rng: np.random.Generator, first: np.ndarray | None = None) -> Schedule:
@@ -146,6 +150,6 @@ def parse_command(table: dict[str, Any] | None, side_joints: tuple[str, ...], wh
                 terms.append((joint, part, term, (lo, hi)))
     box = CommandBox(tuple(low), tuple(high), terms=tuple(terms),
                      **{k: tuple(float(v) for v in table[k]) for k in ("default", "sigma", "segment_s", "accel") if k in table},
-                     **({"idle": float(table["idle"])} if "idle" in table else {}))
+                     **{k: float(table[k]) for k in ("idle", "surface") if k in table})
     box.check(box.default, f"{where}command.default")
     return box

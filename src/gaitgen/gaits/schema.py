@@ -70,6 +70,7 @@ SCHEMA = table(
             "accel": {"type": "array", "items": {"type": "number", "exclusiveMinimum": 0}, "minItems": 3, "maxItems": 3},
             "segment_s": {**PAIR, "items": {"type": "number", "exclusiveMinimum": 0}},
             "idle": {"type": "number", "minimum": 0, "maximum": 1},
+            "surface": {"type": "number", "minimum": 0, "maximum": 1},
             "genes": {"type": "object", "additionalProperties": {"type": "object"}},
         }, ("vx", "vy", "yaw")),
         "robot": {"type": "object", "additionalProperties": table({

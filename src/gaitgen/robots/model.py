@@ -120,8 +120,9 @@ class RobotModel:
         Works on any leading batch shape (..., nu); `previous` is the last commanded target.
         """
         step = self.max_speed * self.biped.physics.control_period
-        clipped = np.clip(targets, self.ctrl_low, self.ctrl_high)
-        return previous + np.clip(clipped - previous, -step, step)
+        # np.minimum(np.maximum(...)): np.clip's numbers at a tenth of its per-call cost (every tick)
+        clipped = np.minimum(np.maximum(targets, self.ctrl_low), self.ctrl_high)
+        return previous + np.minimum(np.maximum(clipped - previous, -step), step)
 
     def new_data(self) -> mujoco.MjData:
         data = mujoco.MjData(self.model)

@@ -17,6 +17,7 @@ from gaitgen.sensing.keys import ODOMETRY_KEYS, sensor_keys
 from gaitgen.sensing.sensors import torso_angles
 
 FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS
+PARTS = frozenset(("joints", "feet", "torso", "gyro", "odometry"))  # `StateSensors.read`'s groups of columns
 
 
 @dataclass(frozen=True)
@@ -71,24 +72,38 @@ class StateSensors:
         self._q = np.array([model.joint(j.name).qposadr[0] for j in robot.biped.hinges])
         self._touch = [np.array([model.sensor(name).adr[0] for name, _, _ in foot.fsr]) for foot in robot.biped.feet]
         self._gravity = float(-model.opt.gravity[2])
+        feet = sum(cells.size + 1 for cells in self._touch)
+        self._part = (("joints",) * self._q.size + ("feet",) * feet + ("torso",) * 3 + ("gyro",) * 3
+                      + ("odometry",) * 2 + ("torso",))
+        assert len(self._part) == len(self.keys), "state_keys and read's columns disagree"
 
-    def read(self, states: np.ndarray, sensordata: np.ndarray) -> np.ndarray:
+    def read(self, states: np.ndarray, sensordata: np.ndarray, parts: frozenset[str] = PARTS) -> np.ndarray:
         """(rows, nstate) states and (rows, nsensordata) readings -> (rows, keys), filled in place
-        (a closed loop reads every tick: one array, no concatenation)."""
+        (a closed loop reads every tick: one array, no concatenation). `parts` (of PARTS; `parts_of`)
+        fills only those columns, the rest left unset: a controller's few readings, not all 40."""
         qpos, qvel = self.layout.qpos(states), self.layout.qvel(states)
         out = np.empty((states.shape[0], len(self.keys)))
         col = self._q.size
-        out[:, :col] = qpos[:, self._q]
+        if "joints" in parts:
+            out[:, :col] = qpos[:, self._q]
         for cells in self._touch:
-            kg = np.maximum(sensordata[:, cells], 0.0) / self._gravity
-            out[:, col : col + cells.size] = kg
-            out[:, col + cells.size] = kg.sum(axis=1)
+            if "feet" in parts:
+                kg = np.maximum(sensordata[:, cells], 0.0) / self._gravity
+                out[:, col : col + cells.size] = kg
+                out[:, col + cells.size] = kg.sum(axis=1)
             col += cells.size + 1
-        out[:, col : col + 3] = torso_angles(qpos[:, 3:7].T).T
-        out[:, col + 3 : col + 6] = qvel[:, 3:6]  # a free joint's angular velocity is in the body frame
-        out[:, col + 6 : col + 8] = qpos[:, 0:2]
-        out[:, col + 8] = out[:, col + 2]  # the heading is the torso's yaw (AngleZ): the same formula
+        if "torso" in parts:
+            out[:, col : col + 3] = torso_angles(qpos[:, 3:7].T).T
+            out[:, col + 8] = out[:, col + 2]  # the heading is the torso's yaw (AngleZ): the same formula
+        if "gyro" in parts:
+            out[:, col + 3 : col + 6] = qvel[:, 3:6]  # a free joint's angular velocity is in the body frame
+        if "odometry" in parts:
+            out[:, col + 6 : col + 8] = qpos[:, 0:2]
         return out
+
+    def parts_of(self, keys: tuple[str, ...]) -> frozenset[str]:
+        """The parts of `read` that fill these keys."""
+        return frozenset(self._part[self.index[key]] for key in keys)
 
     def at_rest(self, models: list[mujoco.MjModel], state: np.ndarray) -> np.ndarray:
         """Each row's readings of its reset state (rows, nstate) in its own model (one a row, the same

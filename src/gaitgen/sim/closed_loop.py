@@ -40,10 +40,11 @@ class ClosedLoop:
         self.ticks, self.tick = config.ticks(robot), 0
         self.values = first  # (rows, state keys): the readings the next tick is computed from
         self._wanted = columns(sensors.keys, controller.keys)
+        self._parts = sensors.parts_of(controller.keys)  # only what the controller reads is computed
 
     def next(self, rows: np.ndarray, states: np.ndarray | None) -> np.ndarray | None:
-        if states is not None:
-            self.values[rows] = self.sensors.read(states[:, -1], self.touch(rows))
+        if states is not None and self._parts:
+            self.values[rows] = self.sensors.read(states[:, -1], self.touch(rows), self._parts)
         if self.tick >= self.ticks:
             return None
         readings = self.values[:, self._wanted] if self._wanted.size else None

@@ -134,8 +134,9 @@ class Recorder:
         stops, self._stops = self._stops, None
         return self.store(rows, self._c0, self._whole, controls, stops)
 
-    def check(self, states: np.ndarray, c0: int) -> Stops:
-        """Which rows of a chunk of states (rows, n, nstate) from step c0 fell or failed, and when.
+    def check(self, states: np.ndarray, c0: int | np.ndarray) -> Stops:
+        """Which rows of a chunk of states (rows, n, nstate) from step c0 (or each row's own, (rows,))
+        fell or failed, and when.
 
         A row ends when its robot fell or its physics failed (non-finite state, a MuJoCo reset
         that sends the clock back, or joint speeds no motor can reach).
@@ -143,7 +144,7 @@ class Recorder:
         timestep = self.robot.model.opt.timestep
         n = states.shape[1]
         qpos, qvel = self.layout.qpos(states), self.layout.qvel(states)
-        expected = (c0 + 1 + np.arange(n)) * timestep
+        expected = (np.asarray(c0)[..., None] + 1 + np.arange(n)) * timestep  # (n,) or (rows, n)
         sane = np.isfinite(states).all(axis=2) & (np.abs(self.layout.time(states) - expected) < 0.5 * timestep)
         sane &= np.abs(np.nan_to_num(qvel[:, :, 6:], nan=np.inf)).max(axis=2) < MAX_JOINT_SPEED
         broken = ~sane
