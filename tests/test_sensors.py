@@ -73,3 +73,26 @@ def test_the_stream_delays_by_one_tick_and_adds_noise_of_the_given_size(sensors)
     assert samples[:, sensors.index[joint_key("LKneePitch")]].std() == 0.0
     again = SensorStream(sensors, SensorNoise(gyro_rad_s=0.05), delay_ticks=0, seed=3)
     assert np.array_equal(again.tick(first), samples[0])  # the same seed, the same noise
+
+
+def test_a_closed_loop_computes_only_the_parts_its_keys_need_and_those_exactly(robot) -> None:
+    """`StateSensors.read(..., parts)`: the columns of the asked parts equal a full read's; the
+    parts of a reflex gait's keys are the torso, the gyroscope and the feet, not the joints."""
+    from gaitgen.sensing.state import PARTS, StateSensors, touch_model
+    from gaitgen.sim.state import initial_states
+
+    model = touch_model(robot)
+    reader = StateSensors(robot, model)
+    states = initial_states(robot, 3)
+    rng = np.random.default_rng(0)
+    states[:, 1 + 7 : 1 + model.nq] += rng.normal(0.0, 0.1, (3, model.nq - 7))  # joints off the stand pose
+    states[:, 1 + model.nq : 1 + model.nq + 6] = rng.normal(0.0, 0.5, (3, 6))  # the torso moving
+    touch = rng.random((3, model.nsensordata)) * 20.0
+    full = reader.read(states, touch)
+    keys = (inertial_key("AngleX"), inertial_key("GyroscopeY"), fsr_key("LFoot", "TotalWeight"))
+    parts = reader.parts_of(keys)
+    assert parts == {"torso", "gyro", "feet"} and parts < PARTS
+    some = reader.read(states, touch, parts)
+    columns = [reader.index[key] for key in keys]
+    assert np.array_equal(some[:, columns], full[:, columns])
+    assert np.array_equal(reader.read(states, touch, PARTS), full)

@@ -111,6 +111,27 @@ def test_a_schedule_is_a_function_of_its_seed_and_stays_in_the_ellipsoid() -> No
         assert not command.any() or BOX.ellipsoid(command) <= 1.0 + 1e-5, segment
 
 
+def test_surface_draws_a_share_of_commands_on_the_ellipsoid_and_zero_keeps_old_schedules() -> None:
+    """`[command] surface`: that share of the non-stop draws lies on the inscribed ellipsoid (where
+    uniform draws rarely go); at 0 no extra number is drawn, so earlier runs' schedules stay the same."""
+    import dataclasses
+
+    edgy = dataclasses.replace(BOX, surface=0.5, idle=0.0)
+    rng = np.random.default_rng(3)
+    radii = np.array([edgy.ellipsoid(edgy.draw(rng)) for _ in range(2000)])
+    assert 0.45 < np.isclose(radii, 1.0, atol=1e-9).mean() < 0.55 and (radii <= 1.0 + 1e-9).all()
+    plain, rng = dataclasses.replace(BOX, surface=0.0, idle=0.0), np.random.default_rng(4)
+    drawn = np.array([plain.draw(rng) for _ in range(50)])
+    rng = np.random.default_rng(4)  # the draw as it was before `surface`: idle, direction, radius
+    before = []
+    for _ in range(50):
+        rng.random()
+        direction = rng.normal(size=3)
+        before.append(plain.centre + plain.semi * (direction / np.linalg.norm(direction) * rng.random() ** (1 / 3)))
+    assert np.array_equal(drawn, np.array(before))
+    assert (np.abs(np.array([plain.ellipsoid(c) for c in drawn]) - 1.0) > 1e-6).all()
+
+
 def test_validation_schedules_are_prefixes_of_each_other() -> None:
     """Every validation, champion check and replay sees one schedule, whatever the episode's length."""
     short, long = BOX.validation(30.0), BOX.validation(120.0)
