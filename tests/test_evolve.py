@@ -62,6 +62,19 @@ def test_resume_after_an_interruption_ends_in_the_same_best(tmp_path):
     assert [int(r["generation"]) for r in rows] == list(range(5))
 
 
+def test_the_champion_is_the_same_whether_picked_every_generation_or_only_at_the_end(tmp_path, monkeypatch):
+    """best.json is re-picked at most every CHAMPION_EVERY_S: the checks of an entry are a function of
+    the entry, so skipping the picks in between leaves the final champion as it was."""
+    import gaitgen.evolve.run as run_module
+
+    config = RunConfig(generations=4, population=6, episode_s=2.0, validate_s=2.0, seed=3, optimizer="ga")
+    monkeypatch.setattr(run_module, "CHAMPION_EVERY_S", 0.0)
+    evolve(config, tmp_path / "every")
+    monkeypatch.setattr(run_module, "CHAMPION_EVERY_S", float("inf"))
+    evolve(config, tmp_path / "end")
+    assert (tmp_path / "every" / "best.json").read_text() == (tmp_path / "end" / "best.json").read_text()
+
+
 def test_cma_path_runs_and_resumes_exactly(tmp_path):
     config = RunConfig(generations=3, population=6, episode_s=2.0, validate_s=2.0, seed=4, optimizer="cma")
     evolve(config, tmp_path / "whole")

@@ -49,6 +49,11 @@ GAIT_FILE = "gait.toml"  # the run's own copy of its gait file: a resume reads i
 TRAIN_KEY = 2**32 - 3  # the training starts' stream beside a run's seed and generation
 COMMAND_KEY = 2**32 - 5  # the training commands' stream
 PLOT_EVERY_S = 10.0  # a plot costs about 0.15 s: redrawn every generation it would cost a tenth of a run
+# best.json's champion is picked again at most this often (and after the last generation): each pick
+# checks a new top entry (perturbed starts, the keyframe's episode), which cost a walk engine's run
+# 44 % of its time when picked every generation. The final champion is the same either way: every
+# entry's checks are a function of the entry, and the final pick runs down the whole ranking.
+CHAMPION_EVERY_S = 60.0
 
 
 @dataclass
@@ -113,7 +118,7 @@ def _generations(config: RunConfig, gait: Gait, genome: Genome, episode: Episode
     evaluations = int(state["evaluations"])
     steps = int(history[-1].get("steps_simulated", 0)) if history else 0  # before this process (a resumed run)
     clock = time.perf_counter() - float(state["wall_s"])
-    plotted = -np.inf
+    plotted = picked = -np.inf
     for generation in range(done, config.generations):
         if config.budget_s is not None and time.perf_counter() - clock >= config.budget_s:
             break  # the wall-time budget is spent: the run ends as if this were its last generation
@@ -151,8 +156,10 @@ def _generations(config: RunConfig, gait: Gait, genome: Genome, episode: Episode
             "evaluations": evaluations, "wall_s": time.perf_counter() - clock,
         })
         write_csv(out / "history.csv", history)
-        champion = _write_best(config, gait, genome, episode, archive, out,
-                               checker(evaluator, config.seed, config.validate_s, False, gait), evaluator)
+        if time.perf_counter() - picked >= CHAMPION_EVERY_S:  # the checks cost episodes: not every generation
+            _write_best(config, gait, genome, episode, archive, out,
+                        checker(evaluator, config.seed, config.validate_s, False, gait), evaluator)
+            picked = time.perf_counter()
         if time.perf_counter() - plotted >= PLOT_EVERY_S:
             _plot(history, out / "plots" / "fitness.png", config)
             plotted = time.perf_counter()
