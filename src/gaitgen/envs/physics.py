@@ -22,7 +22,6 @@ from mujoco import rollout
 
 from gaitgen.robots import RobotModel
 from gaitgen.sensing.state import FULL
-from gaitgen.sim import runner
 from gaitgen.sim.runner import step_row
 from gaitgen.sim.worlds import World
 
@@ -156,7 +155,7 @@ class TickPhysics:
             out_sensors = sensordata if whole else np.empty((index.size, *sensordata.shape[1:]))
             self._pool.rollout(models, datas, np.ascontiguousarray(state[index]),
                                np.ascontiguousarray(control[index]), nstep=self.substeps,
-                               chunk_size=max(1, -(-index.size // (self.threads * runner.TASKS_PER_THREAD))), state=out_states,
+                               chunk_size=max(1, -(-index.size // self.threads)), state=out_states,
                                sensordata=out_sensors, skip_checks=True)
             if not whole:
                 states[index], sensordata[index] = out_states, out_sensors

@@ -22,8 +22,6 @@ from mujoco import rollout
 
 from gaitgen.sensing.state import FULL
 
-TASKS_PER_THREAD = 1
-
 
 class ChunkPhysics(Protocol):
     def start(self, rows: np.ndarray, c0: int, state: np.ndarray, control: np.ndarray) -> Future: ...
@@ -130,7 +128,7 @@ class RolloutPhysics:
 
     def _run(self, rows: np.ndarray, state: np.ndarray, control: np.ndarray) -> np.ndarray:
         rows_n, nstep = state.shape[0], control.shape[1]
-        chunk = max(1, -(-rows_n // (self.workers * TASKS_PER_THREAD))) if self.per_thread else None  # None: rollout's own default
+        chunk = max(1, -(-rows_n // self.workers)) if self.per_thread else None  # None: rollout's own default
         model = self.model_for(rows)
         states = np.empty((rows_n, nstep, state.shape[1]))
         sensordata = np.empty((rows_n, nstep, self.model.nsensordata))
