@@ -9,7 +9,7 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
-from gaitgen.control.gait import GaitController, command_chunks
+from gaitgen.control.gait import command_chunks, gait_controller
 from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.gaits import Genome, load_gait
 from gaitgen.progress import Steps
@@ -124,31 +124,40 @@ def closed_loop(robot: RobotModel, batch: int = 32, seconds: float = 10.0, round
     """The closed loop (one tick a rollout call, the CPG stepped between) against the open-loop engine.
 
     Same population (the frontal gait at mid-range genes, which stands), episode and 2 threads; the
-    two alternate round after round; the figure is the median of the per-round ratios.
+    two alternate round after round; the figure is the median of the per-round ratios. The frontal
+    gait reads nothing, so its closed loop computes no readings; `closed_loop_feedback_over_open_loop`
+    runs frontal-feedback's (its reflexes and contact pull read five keys) the same way.
     """
 
-    gait = load_gait("frontal", robot)
-    genome, task, ids = Genome.of(gait, "limit-cycle"), Task.for_gait(robot, gait), robot.joint_ids(gait.joints)
-    genes = np.full((batch, genome.size), 0.5)
     config = EpisodeConfig(episode_s=seconds)
-    open_rates, closed_rates = [], []
+    runs: dict[str, list[float]] = {"open": [], "closed": [], "feedback": []}
 
     def steps_per_s(run) -> float:  # the steps really simulated: a candidate that falls stops early
         start = time.perf_counter()
         traj = run()
         return traj.steps_simulated / (time.perf_counter() - start)
 
+    def controller(name: str):
+        gait = load_gait(name, robot)
+        genome = Genome.of(gait, "limit-cycle")
+        return gait_controller(robot, gait, genome, np.full((batch, genome.size), 0.5), config), Task.for_gait(robot, gait)
+
     with Engine(robot, 2) as engine:
         for _ in range(rounds):
-            open_rates.append(steps_per_s(lambda: engine.simulate(
-                command_chunks(robot, GaitController(robot, ids, genome.cpg(genes), config), config), config, task,
-                population=batch)))
-            closed_rates.append(steps_per_s(lambda: run_closed(robot, GaitController(robot, ids, genome.cpg(genes), config),
-                                                               config, task, workers=2)))
+            plain, task = controller("frontal")
+            runs["open"].append(steps_per_s(lambda: engine.simulate(
+                command_chunks(robot, plain, config), config, task, population=batch)))
+            plain, task = controller("frontal")
+            runs["closed"].append(steps_per_s(lambda: run_closed(robot, plain, config, task, workers=2)))
+            reflexes, task = controller("frontal-feedback")
+            runs["feedback"].append(steps_per_s(lambda: run_closed(robot, reflexes, config, task, workers=2)))
             done()
-    ratios = np.array(closed_rates) / np.array(open_rates)
-    return {"closed_loop_steps_per_s": float(np.median(closed_rates)), "open_loop_steps_per_s": float(np.median(open_rates)),
-            "closed_loop_over_open_loop": float(np.median(ratios))}
+    rates = {k: np.array(v) for k, v in runs.items()}
+    return {"closed_loop_steps_per_s": float(np.median(rates["closed"])),
+            "open_loop_steps_per_s": float(np.median(rates["open"])),
+            "closed_loop_over_open_loop": float(np.median(rates["closed"] / rates["open"])),
+            "closed_loop_feedback_steps_per_s": float(np.median(rates["feedback"])),
+            "closed_loop_feedback_over_open_loop": float(np.median(rates["feedback"] / rates["open"]))}
 
 
 def peak_memory_mb(robot: RobotModel, population: int, seconds: float) -> float:
