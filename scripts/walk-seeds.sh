@@ -5,23 +5,28 @@
 # and worst over the seeds). A killed run continues from its checkpoint.
 #   scripts/walk-seeds.sh              seeds 41 42 43 44 45
 #   scripts/walk-seeds.sh 41 42        only these
+#   GAIT=benchmarks/walk-surface.toml OUT=runs/walk-surface scripts/walk-seeds.sh
+#                                      the engine trained with 3 in 10 of its moving segments at the
+#                                      box's edges (`[command] surface = 0.3`: docs/results.md)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seeds=("$@")
 [ ${#seeds[@]} -gt 0 ] || seeds=(41 42 43 44 45)
 options="--population 24 --generations 250 --episode 16"
+gait=${GAIT:-walk}
+runs=${OUT:-runs/walk-seeds}
 results=()
-mkdir -p runs/walk-seeds
+mkdir -p "$runs"
 for seed in "${seeds[@]}"; do
-  out=runs/walk-seeds/s$seed
+  out=$runs/s$seed
   if [ -f "$out/checkpoint" ]; then
     # shellcheck disable=SC2086
-    .venv/bin/gaitgen evolve walk --seed "$seed" $options --out "$out" --resume --json > "$out.json"
+    .venv/bin/gaitgen evolve "$gait" --seed "$seed" $options --out "$out" --resume --json > "$out.json"
   else
     # shellcheck disable=SC2086
-    .venv/bin/gaitgen evolve walk --seed "$seed" $options --out "$out" --json > "$out.json"
+    .venv/bin/gaitgen evolve "$gait" --seed "$seed" $options --out "$out" --json > "$out.json"
   fi
   results+=("$out/best.json")
 done
-.venv/bin/python benchmarks/walk_engine.py "${results[@]}" --json > runs/walk-seeds/figures.json
-cat runs/walk-seeds/figures.json
+.venv/bin/python benchmarks/walk_engine.py "${results[@]}" --robustness --json > "$runs/figures.json"
+cat "$runs/figures.json"
