@@ -132,6 +132,16 @@ def test_surface_draws_a_share_of_commands_on_the_ellipsoid_and_zero_keeps_old_s
     assert (np.abs(np.array([plain.ellipsoid(c) for c in drawn]) - 1.0) > 1e-6).all()
 
 
+def test_the_surface_benchmark_gait_is_the_walk_gait_trained_at_the_box_s_edges() -> None:
+    """benchmarks/walk-surface.toml (docs/results.md's edge-trained seeds) is the shipped `walk` gait
+    with `surface = 0.3` and nothing else changed, so its figures speak of this engine."""
+    variant = (ROOT / "benchmarks" / "walk-surface.toml").read_text().splitlines()
+    shipped = (ROOT / "src" / "gaitgen" / "gaits" / "walk.toml").read_text().splitlines()
+    assert [line for line in variant if not line.startswith("surface")] == shipped
+    box = load_gait(str(ROOT / "benchmarks" / "walk-surface.toml")).command
+    assert box.surface == 0.3 and BOX.surface == 0.0
+
+
 def test_validation_schedules_are_prefixes_of_each_other() -> None:
     """Every validation, champion check and replay sees one schedule, whatever the episode's length."""
     short, long = BOX.validation(30.0), BOX.validation(120.0)
