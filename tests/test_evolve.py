@@ -55,7 +55,7 @@ def test_resume_after_an_interruption_ends_in_the_same_best(tmp_path):
 
     with pytest.raises(_Stop):
         evolve(config, tmp_path / "cut", report=interrupt)
-    assert json.loads((tmp_path / "cut" / "best.json").read_text())["generation"] <= 1  # kept every generation
+    assert json.loads((tmp_path / "cut" / "best.json").read_text())["generation"] <= 1  # written from the first generation on
     evolve(config, tmp_path / "cut", resume=True)
     assert (tmp_path / "whole" / "best.json").read_text() == (tmp_path / "cut" / "best.json").read_text()
     rows = list(csv.DictReader((tmp_path / "cut" / "history.csv").open()))

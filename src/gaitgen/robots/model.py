@@ -120,7 +120,7 @@ class RobotModel:
         Works on any leading batch shape (..., nu); `previous` is the last commanded target.
         """
         step = self.max_speed * self.biped.physics.control_period
-        # np.minimum(np.maximum(...)): np.clip's numbers at a tenth of its per-call cost (every tick)
+        # np.minimum(np.maximum(...)): np.clip's numbers, 3.9 us a call against its 5.3 on a (32, 26) array (every tick)
         clipped = np.minimum(np.maximum(targets, self.ctrl_low), self.ctrl_high)
         return previous + np.minimum(np.maximum(clipped - previous, -step), step)
 

@@ -15,7 +15,7 @@ def tilt(quat: np.ndarray) -> np.ndarray:
     """Angle between the torso's z axis and the world's vertical, from (..., 4) wxyz quaternions."""
     w, x, y, z = np.moveaxis(quat, -1, 0)
     up_z = 1.0 - 2.0 * (x * x + y * y)
-    return np.arccos(np.minimum(np.maximum(up_z, -1.0), 1.0))  # a clip, cheaper
+    return np.arccos(np.minimum(np.maximum(up_z, -1.0), 1.0))  # a clip (cheaper: robots.model.limit_targets)
 
 
 def tilt_of_angles(roll: float, pitch: float) -> float:

@@ -55,6 +55,6 @@ def torso_angles(quat: np.ndarray) -> np.ndarray:
     """Roll, pitch, yaw (rad) of a wxyz quaternion, the way the Nao's AngleX/Y/Z read them."""
     w, x, y, z = quat
     roll = np.arctan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
-    pitch = np.arcsin(np.minimum(np.maximum(2.0 * (w * y - z * x), -1.0), 1.0))  # a clip, cheaper
+    pitch = np.arcsin(np.minimum(np.maximum(2.0 * (w * y - z * x), -1.0), 1.0))  # a clip (cheaper: robots.model.limit_targets)
     yaw = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
     return np.array([roll, pitch, yaw])
