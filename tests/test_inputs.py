@@ -207,3 +207,18 @@ def test_a_robustness_directory_reports_as_one_with_its_push_plot(tmp_path: Path
     assert (s["kind"], s["images"], s["title"]) == ("robustness", 1, f"gaitgen robustness {tmp_path.name}: frontal")
     assert main(["report", str(tmp_path)]) == 0
     assert "(robustness: 1 image, 0 videos" in capsys.readouterr().out
+
+
+def test_replay_runs_a_result_without_the_rl_extra_and_names_it_for_a_policy(tmp_path: Path) -> None:
+    """The README's first command installs no Gymnasium: replaying a result must not import it, and
+    a policy file (which needs it) is refused in one line naming the extra, exit 2."""
+    blocked = "import sys; sys.modules['gymnasium'] = None; from gaitgen.cli import main; sys.exit(main(sys.argv[1:]))"
+    walked = subprocess.run([sys.executable, "-c", blocked, "replay", "frontal", "--seconds", "1", "--json"],
+                            capture_output=True, text=True)
+    assert walked.returncode == 0, walked.stderr
+    assert json.loads(walked.stdout)["fell"] is False
+    policy = tmp_path / "policy.json"
+    policy.write_text(json.dumps({"policy_format": 1}))
+    refused = subprocess.run([sys.executable, "-c", blocked, "replay", str(policy)], capture_output=True, text=True)
+    assert refused.returncode == 2 and "pip install 'gaitgen[rl]'" in refused.stderr
+    assert len(refused.stderr.strip().splitlines()) == 1, refused.stderr

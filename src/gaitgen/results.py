@@ -232,6 +232,16 @@ def checked_robot(path: Path, data: dict[str, Any], wanted: str | None) -> Robot
     return robot
 
 
+def is_policy(path: Path) -> bool:
+    """Whether `path` is a trained policy's file (a JSON object with `policy_format`, `envs.policy`),
+    not a result: told apart here, where reading it needs no Gymnasium."""
+    try:
+        data = json.loads(Path(path).read_text())
+    except (OSError, ValueError):
+        return False
+    return isinstance(data, dict) and "policy_format" in data
+
+
 def read_result(path: Path | str, robot: str | None = None) -> Result:
     """A result file (or a shipped result's name), checked against its robot (the one it names; if
     `robot` is given, it must be that one) and its own gait, ready to run."""

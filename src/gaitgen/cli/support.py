@@ -92,11 +92,13 @@ def nao_only(args: argparse.Namespace, command: str):
 def result_of(args: argparse.Namespace, path, policy: bool = False):
     """A result file read with `--robot` as the robot it must be for (if given); with `policy`, a
     trained policy's file (`envs.policy`) too, for the commands that can run one."""
-    from gaitgen.results import read_result
+    from gaitgen.results import is_policy, read_result
 
-    if policy and Path(path).suffix == ".json" and Path(path).is_file():  # only these commands import the envs
-        from gaitgen.envs.policy import is_policy, read_policy
-
-        if is_policy(Path(path)):
-            return read_policy(path, getattr(args, "robot", None))
+    if policy and Path(path).suffix == ".json" and is_policy(Path(path)):  # only a policy imports the envs
+        try:
+            from gaitgen.envs.policy import read_policy
+        except ImportError:
+            raise UsageError(f"{path} is a trained policy: running one needs the rl extra: "
+                             "pip install 'gaitgen[rl]'") from None
+        return read_policy(path, getattr(args, "robot", None))
     return read_result(path, getattr(args, "robot", None))

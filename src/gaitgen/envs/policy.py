@@ -115,15 +115,6 @@ class PolicyResult:
         return PolicyController(self.setup, robot, self.gait, self.base, config, rows, self.predict)
 
 
-def is_policy(path: Path) -> bool:
-    """Whether `path` is a policy file (a JSON object with `policy_format`), not a result."""
-    try:
-        data = json.loads(Path(path).read_text())
-    except (OSError, ValueError):
-        return False
-    return isinstance(data, dict) and "policy_format" in data
-
-
 def write_policy(path: Path, model: Any, setup: Setup, robot: RobotModel, extra: dict[str, Any]) -> None:
     """`path` (policy.json) and the model beside it (same stem, .zip); the JSON last, so a file that
     exists names a complete model."""
