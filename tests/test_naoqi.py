@@ -187,7 +187,7 @@ def test_closed_loop_deploy_code_walks_a_simulated_nao_tick_by_tick() -> None:
     assert not metrics.fell[0]  # the shipped result walks its replay
     plan = make_plan(robot, result, 10.0)
     job = gait_job(plan)
-    keys, joints = job.keys, sent_joints(result.gait)
+    keys, joints = job.keys, sent_joints(result.gait, robot)
     assert {"LAnkleRoll", "RHipRoll"} <= set(joints) - set(result.gait.joints)  # moved by its reflexes only
     assert keys[:2] == [f"Device/SubDeviceList/InertialSensor/Angle{a}/Sensor/Value" for a in "XY"] and FSR in keys
     sim, wanted = SimNao(robot), columns(tuple(keys), job.controller.keys)
@@ -439,3 +439,33 @@ def test_a_port_in_use_is_refused_in_one_full_line(sim) -> None:
     assert done.returncode == 2 and done.stdout == "", done.stderr
     line = done.stderr.strip()
     assert len(line.splitlines()) == 1 and line == f"error: cannot listen on {sim.url}: bind: Address already in use"
+
+
+def test_a_gait_naming_joints_by_role_is_deployed_under_the_robot_s_names(fresh, tmp_path) -> None:
+    """Gait files name joints by role (left_knee); ALMotion knows only LKneePitch. The tests' walk with
+    its gait's joints renamed to their roles (the same result) deploys as the original does."""
+    import re
+
+    from gaitgen.robots import biped
+
+    roles = {name: role for role, name in biped("nao-h25").roles.items()}
+    pattern = re.compile(r"\b(" + "|".join(map(re.escape, roles)) + r")\b")
+
+    def by_roles(text: str) -> str:
+        return pattern.sub(lambda m: roles[m.group(1)], text)
+
+    data = json.loads(WALK.read_text())
+    data["gait"]["toml"] = by_roles(data["gait"]["toml"])
+    for table in ("parameters", "offsets"):
+        data[table] = {by_roles(k): v for k, v in data[table].items()}
+    assert "left_knee" in data["gait"]["toml"] and "LKneePitch" not in json.dumps(data)
+    by_role = tmp_path / "by-role.json"
+    by_role.write_text(json.dumps(data))
+    nao = fresh
+    done = subprocess.run(gaitgen("deploy", str(by_role), "--url", nao.url, "--seconds", "3", "--json"),
+                          capture_output=True, text=True, env=ENV, cwd=ROOT, timeout=60)
+    served = nao.stop()
+    assert done.returncode == 0, done.stderr
+    run = json.loads(done.stdout)
+    assert not run["fell"] and not served["fell"] and run["stopped_by"] == "time", run
+    assert run["distance_m"] > 0.5, run

@@ -71,9 +71,9 @@ class Driver:
         self.dt = robot.biped.physics.control_period
         self._blocks = dict(commands)
         self.keys = tuple(dict.fromkeys(key for block in self._blocks.values() for key in block.keys))
-        joints: list[str] = []
+        joints: list[str] = []  # the robot's own names: gaits may name a joint by role or by name
         for block in self._blocks.values():
-            joints += [j for j in block.joints if j not in joints]
+            joints += [j for j in map(robot.biped.resolve, block.joints) if j not in joints]
         self.joints = tuple(joints)
         self.joint_ids = robot.joint_ids(self.joints)
         self._index = {joint: k for k, joint in enumerate(self.joints)}
@@ -234,7 +234,7 @@ class Driver:
         return before.toward(after, s, np.full_like(after.gate, s))
 
     def _at(self, block: Block) -> np.ndarray:
-        return np.array([self._index[j] for j in block.joints], dtype=int)
+        return np.array([self._index[self.robot.biped.resolve(j)] for j in block.joints], dtype=int)
 
 
 class _Part:

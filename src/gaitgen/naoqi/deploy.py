@@ -83,7 +83,7 @@ class Job:
 def gait_job(plan: Plan) -> Job:
     """A result's plan as a deploy: its controller (`Result.controller`), live from the plan's first tick."""
     gait = plan.result.gait
-    return Job(gait.name, plan.robot, plan.result.controller(plan.robot, plan.config), list(sent_joints(gait)),
+    return Job(gait.name, plan.robot, plan.result.controller(plan.robot, plan.config), list(sent_joints(gait, plan.robot)),
                len(plan.commands), plan.stand, gait.target_direction, gait.closed_loop)
 
 

@@ -47,7 +47,7 @@ class Plan:
     seconds: float
     config: EpisodeConfig
     commands: np.ndarray  # (ticks, nu): every servo command of the run, tick by tick
-    joints: tuple[str, ...]  # the gait's joints, the ones sent every tick
+    joints: tuple[str, ...]  # the gait's joints (the robot's names), the ones sent every tick
     joint_ids: np.ndarray
 
     @property
@@ -82,12 +82,14 @@ def make_plan(robot: RobotModel, result: Result, seconds: float) -> Plan:
     commands = result.commands(robot, config) if not result.gait.closed_loop else \
         open_loop_commands(robot, ids, result.cpg(), config)[0]  # the feedback's part is only known live
     check_stream(robot, _wanted(robot, result, config, ids), commands, [(0, str(result.path))], -config.settle_s)
-    return Plan(robot, result, seconds, config, commands, tuple(result.gait.joints), ids)
+    return Plan(robot, result, seconds, config, commands, tuple(robot.biped.resolve(j) for j in result.gait.joints), ids)
 
 
-def sent_joints(gait) -> tuple[str, ...]:
-    """The joints a deploy commands every tick: the gait's, then the ones only its reflexes move."""
-    return tuple(dict.fromkeys([*gait.joints, *(j for reflex in gait.reflexes for j in reflex.joints)]))
+def sent_joints(gait, robot: RobotModel) -> tuple[str, ...]:
+    """The joints a deploy commands every tick, under the robot's own names (ALMotion knows no roles):
+    the gait's, then the ones only its reflexes move."""
+    named = [*gait.joints, *(j for reflex in gait.reflexes for j in reflex.joints)]
+    return tuple(dict.fromkeys(robot.biped.resolve(j) for j in named))
 
 
 def check_stream(robot: RobotModel, wanted: np.ndarray, commands: np.ndarray, spans: Sequence[tuple[int, str]],
@@ -146,7 +148,7 @@ def print_plan(plan: Plan) -> None:
               "after the settle (the gait's [sprint] table)")
     if s["closed_loop"]:
         short = [k.removeprefix("Device/SubDeviceList/").removesuffix("/Sensor/Value") for k in s["feedback_keys"]]
-        extra = [j for j in sent_joints(plan.result.gait) if j not in s["joints"]]
+        extra = [j for j in sent_joints(plan.result.gait, plan.robot) if j not in s["joints"]]
         print(f"closed loop: below is only the CPG's open-loop part; live, every tick reads {', '.join(short)} "
               f"from ALMemory, and the contact pull and reflexes change the commands"
               + (f" (the reflexes also move {', '.join(extra)})" if extra else ""))

@@ -34,7 +34,7 @@ def walk_service(result: Result, url: str, timeout: float, seconds: float | None
     session = WalkSession(engine, lambda: links[0].call(links[0].motion, "getRobotPosition", True))
     dt = robot.biped.physics.control_period
     ticks = FOREVER_TICKS if seconds is None else int(round(seconds / dt))
-    job = Job(f"walk-service ({result.name})", robot, ServiceLoop(session), list(sent_joints(result.gait)), ticks,
+    job = Job(f"walk-service ({result.name})", robot, ServiceLoop(session), list(sent_joints(result.gait, robot)), ticks,
               robot.stand_ctrl.copy(), np.array([1.0, 0.0]), bool(engine.keys))
 
     def setup(link: QiLink) -> Callable[[dict[str, Any] | None], None]:
