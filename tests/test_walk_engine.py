@@ -324,3 +324,19 @@ def test_a_walk_engine_gait_that_asks_for_a_soft_stop_check_is_refused(tmp_path)
     done = run("evolve", str(gait), "--generations", "1", "--out", str(tmp_path / "run"), timeout=60)
     assert done.returncode == 2 and "must_stop: a walk engine stops on its (0, 0, 0) command" in done.stderr
     assert not (tmp_path / "run").exists()
+
+
+def test_the_goal_planner_keeps_its_near_approach_once_inside_it() -> None:
+    """A goal beside the robot: from afar the planner turns toward its bearing; once it has been near,
+    it side-steps without turning (the goal's heading), until pushed out past NEAR_M + BLEND_M."""
+    from gaitgen.drive.velocity import GoalPlanner
+
+    engine, _ = engine_of(read_result(ENGINE), 1, 1.0)
+    planner = GoalPlanner(engine, (0.0, 0.0, 0.0))
+    beside = np.array([0.0, -(planner.NEAR_M + 0.2), 0.0])  # to the right, in the blend
+    assert planner.wanted(beside)[2] < -0.1  # not yet near: it turns toward the goal's bearing
+    assert planner.wanted(np.array([0.0, -(planner.NEAR_M - 0.05), 0.0]))[1] < 0  # near: side-steps right
+    drifted = planner.wanted(beside)
+    assert drifted[2] == 0.0 and drifted[1] < 0, drifted  # drifted back out: still side-steps, no turn
+    far = np.array([0.0, -(planner.NEAR_M + planner.BLEND_M + 0.05), 0.0])
+    assert planner.wanted(far)[2] < -0.1  # pushed far out: facing the goal again

@@ -127,13 +127,16 @@ class GoalPlanner:
     """Walk to a pose (x, y, theta) relative to the start, as a walk engine's path planner does: far
     from the goal, turn to face it and walk forward (the engine's fastest direction, side-stepping
     only what is left over); near it, an omnidirectional approach that turns to the goal's heading.
+    Once inside NEAR_M it keeps that approach until pushed out past NEAR_M + BLEND_M: otherwise an
+    engine whose side-step drifts is turned toward the bearing of a goal beside it, drifts again,
+    and never arrives (seen on an evolved engine; turning to face a goal 20 cm away helps no one).
     Each tick the command is GAIN x that error in the robot's frame, clipped to the box and scaled
     onto its ellipsoid, until within ARRIVED_M and ARRIVED_RAD (or within CLOSE_M and CLOSE_RAD
-    without coming closer for STALL_S); then (0, 0, 0), and the engine stops. The pose comes in as readings (ODOMETRY_KEYS: the simulation's torso pose; ALMotion's
-    odometry on the robot)."""
+    without coming closer for STALL_S); then (0, 0, 0), and the engine stops. The pose comes in as
+    readings (ODOMETRY_KEYS: the simulation's torso pose; ALMotion's odometry on the robot)."""
 
     rows = 1
-    NEAR_M, BLEND_M = 0.15, 0.35  # facing the goal beyond NEAR + BLEND, its heading within NEAR
+    NEAR_M, BLEND_M = 0.25, 0.5  # facing the goal beyond NEAR + BLEND, its heading within NEAR
 
     def __init__(self, engine: WalkEngine, goal, start=(0.0, 0.0, 0.0)) -> None:
         self.engine = engine
@@ -141,11 +144,13 @@ class GoalPlanner:
         self.goal, self.start = np.asarray(goal, dtype=float), np.asarray(start, dtype=float)
         self.arrived_tick: int | None = None
         self._best, self._best_tick = np.inf, 0  # the closest it came (m, a radian worth ARRIVED_M / ARRIVED_RAD), when
+        self._near = False  # inside NEAR_M once: the omnidirectional approach until pushed out past NEAR_M + BLEND_M
 
     def wanted(self, error: np.ndarray) -> np.ndarray:
         """The command for an error (forward m, left m, turn rad) in the robot's frame."""
         distance = float(np.hypot(*error[:2]))
-        far = float(np.clip((distance - self.NEAR_M) / self.BLEND_M, 0.0, 1.0))
+        self._near = distance < self.NEAR_M or (self._near and distance < self.NEAR_M + self.BLEND_M)
+        far = 0.0 if self._near else float(np.clip((distance - self.NEAR_M) / self.BLEND_M, 0.0, 1.0))
         bearing = float(np.arctan2(error[1], error[0]))
         turn = far * bearing + (1.0 - far) * error[2]
         ahead = max(float(np.cos(bearing)), 0.0) if far > 0 else 1.0
