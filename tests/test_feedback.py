@@ -38,7 +38,7 @@ def _params(genome: Genome, population: int, **fixed: float) -> dict[str, np.nda
 def test_the_batched_closed_loop_equals_the_per_step_reference(robot, gait):
     genome = Genome.of(gait, "limit-cycle")
     params = _params(genome, 3)
-    task, ids, keys = Task.for_gait(robot, gait), robot.joint_ids(gait.joints), state_keys(robot)
+    task, ids = Task.for_gait(robot, gait), robot.joint_ids(gait.joints)
     batched = closed_loop(robot, _gait(robot, gait, genome, params, TICK_CHUNKS), TICK_CHUNKS, task, workers=2)
     stepped = run_per_step(robot, _gait(robot, gait, genome, params, TICK_CHUNKS), TICK_CHUNKS, task)
     assert np.array_equal(batched.fall_step, stepped.fall_step)
@@ -56,7 +56,7 @@ def test_checking_ten_ticks_at_once_stores_what_checking_each_tick_does(robot, g
 
     genome = Genome.of(gait, "limit-cycle")
     params = _params(genome, 6)
-    task, ids, keys = Task.for_gait(robot, gait), robot.joint_ids(gait.joints), state_keys(robot)
+    task = Task.for_gait(robot, gait)
     config = EpisodeConfig(episode_s=2.5, settle_s=0.5)
 
     def run():

@@ -18,6 +18,7 @@ import pytest
 sb3 = pytest.importorskip("stable_baselines3", reason="the rl extra: pip install 'gaitgen[rl]'")
 
 from gymnasium.vector import AutoresetMode
+from stable_baselines3.common.logger import Logger
 
 from gaitgen.cli import main
 from gaitgen.envs import WalkEnv, WalkVectorEnv
@@ -33,6 +34,7 @@ def _train(tmp: Path, action: str, steps: int = 2048, accelerometer: bool = Fals
     venv = WalkVecEnv(WalkVectorEnv(8, action=action, gait=gait, episode_s=EPISODE_S, accelerometer=accelerometer,
                                     autoreset_mode=AutoresetMode.SAME_STEP))
     model = sb3.PPO("MlpPolicy", venv, n_steps=64, batch_size=256, n_epochs=2, seed=0, device="cpu")
+    model.set_logger(Logger(folder=None, output_formats=[]))  # no /tmp/SB3-<time> folder a run
     model.learn(steps)
     assert venv.steps_simulated >= steps * load("nao-h25").control_substeps * 0.9  # restarts run no physics
     assert venv.episode_returns, "no episode ended"
@@ -121,18 +123,25 @@ def test_a_faulty_policy_file_is_refused_in_one_line(policies: dict[str, Path], 
     assert not (tmp_path / "m.motion").exists()
 
 
-def test_a_policy_resumes_training_where_its_budget_stopped(tmp_path: Path) -> None:
-    """The experiment's trainer: snapshots at each mark; a second call with a larger budget continues."""
+def test_a_policy_resumes_training_where_its_budget_stopped(tmp_path: Path, monkeypatch) -> None:
+    """The experiment's trainer: snapshots at each mark; a second call with a larger budget continues;
+    nothing is left in the temporary directory (stable-baselines3's default logger makes a folder)."""
+    import tempfile
+
     from gaitgen.envs.batch import Setup
     from gaitgen.experiments.ppo import train
 
+    temp = tmp_path / "temp"
+    temp.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(temp))
     setup = Setup(action="cpg", episode_s=EPISODE_S, accelerometer=False)
-    first = train(setup, 0, 6.0, tmp_path, envs=4, marks=2)
+    first = train(setup, 0, 6.0, tmp_path / "run", envs=4, marks=2)
     assert [s["mark"] for s in first["snapshots"]] == [0, 1, 2] and first["wall_s"] >= 6.0
-    again = train(setup, 0, 9.0, tmp_path, envs=4, marks=3)  # marks every 3 s: the next one is 3
+    again = train(setup, 0, 9.0, tmp_path / "run", envs=4, marks=3)  # marks every 3 s: the next one is 3
     assert [s["mark"] for s in again["snapshots"]] == [0, 1, 2, 3] and again["steps"] > first["steps"]
     assert again["ticks"] > first["ticks"]
-    assert np.isfinite(replay(read_policy(tmp_path / "policy.json"), 1.0)[0].row(0)["fitness"])
+    assert np.isfinite(replay(read_policy(tmp_path / "run" / "policy.json"), 1.0)[0].row(0)["fitness"])
+    assert not list(temp.glob("SB3-*"))
 
 
 def test_the_rl_vs_evolution_experiment_end_to_end(tmp_path: Path, capsys) -> None:

@@ -83,7 +83,6 @@ def test_a_delay_is_the_commands_shifted_with_the_stand_pose_held_before(robot, 
 def test_a_closed_loop_gait_runs_in_worlds_and_its_nominal_one_is_the_closed_loop_engine_s(robot) -> None:
     gait = load_gait("frontal-feedback", robot)
     genome, config, task = Genome.of(gait, "limit-cycle"), EpisodeConfig(episode_s=1.5), Task.for_gait(robot, gait)
-    joints = robot.joint_ids(gait.joints)
 
     def make(rows: np.ndarray):
         return gait_controller(robot, gait, genome, np.full((len(rows), genome.size), 0.5), config)

@@ -40,6 +40,7 @@ def train(setup: Setup, seed: int, budget_s: float, out: Path, envs: int = 64, m
     from gymnasium.vector import AutoresetMode
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.logger import Logger
 
     from gaitgen.envs.sb3 import WalkVecEnv
     from gaitgen.envs.vector import WalkVectorEnv
@@ -97,6 +98,7 @@ def train(setup: Setup, seed: int, budget_s: float, out: Path, envs: int = 64, m
                 self.paused += time.perf_counter() - started
             return wall < budget_s
 
+    model.set_logger(Logger(folder=None, output_formats=[]))  # SB3's default makes a /tmp/SB3-<time> folder a run
     try:
         model.learn(total_timesteps=10**12, callback=Budget(), reset_num_timesteps=len(progress["snapshots"]) <= 1)
     finally:
