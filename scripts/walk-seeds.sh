@@ -5,9 +5,9 @@
 # and worst over the seeds). A killed run continues from its checkpoint.
 #   scripts/walk-seeds.sh              seeds 41 42 43 44 45
 #   scripts/walk-seeds.sh 41 42        only these
-#   GAIT=benchmarks/walk-surface.toml OUT=runs/walk-surface scripts/walk-seeds.sh
-#                                      the engine trained with 3 in 10 of its moving segments at the
-#                                      box's edges (`[command] surface = 0.3`: docs/results.md)
+#   GAIT=benchmarks/walk-uniform.toml OUT=runs/walk-uniform scripts/walk-seeds.sh
+#                                      the engine trained on uniform draws only (`[command] surface
+#                                      = 0`, the walk shipped before the edges: docs/results.md)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seeds=("$@")

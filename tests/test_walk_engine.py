@@ -132,14 +132,15 @@ def test_surface_draws_a_share_of_commands_on_the_ellipsoid_and_zero_keeps_old_s
     assert (np.abs(np.array([plain.ellipsoid(c) for c in drawn]) - 1.0) > 1e-6).all()
 
 
-def test_the_surface_benchmark_gait_is_the_walk_gait_trained_at_the_box_s_edges() -> None:
-    """benchmarks/walk-surface.toml (docs/results.md's edge-trained seeds) is the shipped `walk` gait
-    with `surface = 0.3` and nothing else changed, so its figures speak of this engine."""
-    variant = (ROOT / "benchmarks" / "walk-surface.toml").read_text().splitlines()
+def test_the_uniform_benchmark_gait_is_the_walk_gait_without_its_edge_draws() -> None:
+    """benchmarks/walk-uniform.toml (docs/results.md's uniformly trained seeds) is the shipped `walk`
+    gait with `surface = 0` and nothing else changed, so its figures speak of this engine."""
+    variant = (ROOT / "benchmarks" / "walk-uniform.toml").read_text().splitlines()
     shipped = (ROOT / "src" / "gaitgen" / "gaits" / "walk.toml").read_text().splitlines()
-    assert [line for line in variant if not line.startswith("surface")] == shipped
-    box = load_gait(str(ROOT / "benchmarks" / "walk-surface.toml")).command
-    assert box.surface == 0.3 and BOX.surface == 0.0
+    assert len(variant) == len(shipped)
+    assert [a for a, b in zip(variant, shipped) if a != b] == [v for v in variant if v.startswith("surface = 0.0 ")]
+    box = load_gait(str(ROOT / "benchmarks" / "walk-uniform.toml")).command
+    assert box.surface == 0.0 and BOX.surface == 0.3
 
 
 def test_validation_schedules_are_prefixes_of_each_other() -> None:
