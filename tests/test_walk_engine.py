@@ -143,6 +143,17 @@ def test_the_uniform_benchmark_gait_is_the_walk_gait_without_its_edge_draws() ->
     assert box.surface == 0.0 and BOX.surface == 0.3
 
 
+def test_the_wide_benchmark_gait_is_the_walk_gait_with_four_ranges_widened() -> None:
+    """benchmarks/walk-wide.toml (docs/results.md) changes only the ranges its champions pressed against."""
+    variant = (ROOT / "benchmarks" / "walk-wide.toml").read_text().splitlines()[3:]  # after its 3-line header
+    shipped = (ROOT / "src" / "gaitgen" / "gaits" / "walk.toml").read_text().splitlines()
+    assert len(variant) == len(shipped)
+    changed = [a.split("=")[0].strip() for a, b in zip(shipped, variant) if a != b]
+    assert changed == ["left_hip_pitch", "left_hip_pitch.offset.vx", "left_hip_yaw.cos.yaw", "gain"]
+    wide = load_gait(str(ROOT / "benchmarks" / "walk-wide.toml"))
+    assert wide.offset_ranges["left_hip_pitch"] == (-0.30, 0.30) and wide.reflexes[1].gain_range == (-0.30, 0.30)
+
+
 def test_validation_schedules_are_prefixes_of_each_other() -> None:
     """Every validation, champion check and replay sees one schedule, whatever the episode's length."""
     short, long = BOX.validation(30.0), BOX.validation(120.0)
