@@ -154,6 +154,37 @@ def test_the_wide_benchmark_gait_is_the_walk_gait_with_four_ranges_widened() -> 
     assert wide.offset_ranges["left_hip_pitch"] == (-0.30, 0.30) and wide.reflexes[1].gain_range == (-0.30, 0.30)
 
 
+def test_score_after_s_reaches_the_task_and_moves_where_each_segment_is_scored(tmp_path) -> None:
+    """`[command] score_after_s` (default 1.0): read from the gait file into the Task; a walk's
+    tracking fitness changes when the start of each segment is scored too; a negative one is refused."""
+    from gaitgen.drive.velocity import read_velocities, run_schedules
+    from gaitgen.sim.task import Task
+    from gaitgen.sim.tracking import tracking_fitness
+
+    text = (ROOT / "src" / "gaitgen" / "gaits" / "walk.toml").read_text()
+    quick = tmp_path / "quick.toml"
+    quick.write_text(text.replace("idle = 0.1 ", "score_after_s = 0.25\nidle = 0.1 "))
+    result = read_result(ENGINE)
+    assert Task.for_gait(result.robot, result.gait).score_after_s == 1.0
+    assert Task.for_gait(result.robot, load_gait(str(quick), result.robot)).score_after_s == 0.25
+    schedule = read_velocities("0:0.2,0,0 3:0,0,0.6")
+    traj = run_schedules(result, [schedule], 6.0)
+    plan = tuple((segment.at, *segment.command) for segment in schedule)
+    late, early = (tracking_fitness(traj, plan, BOX.sigma, np.ones(1), after) for after in (1.0, 0.25))
+    assert late[0] != early[0] and np.isfinite(early[0])
+    quick.write_text(text.replace("idle = 0.1 ", "score_after_s = -1\nidle = 0.1 "))
+    with pytest.raises(UsageError) as refused:
+        load_gait(str(quick), result.robot)
+    assert "score_after_s" in str(refused.value) and len(str(refused.value).splitlines()) == 1
+
+
+def test_the_settle_benchmark_gait_is_the_walk_gait_scoring_from_half_a_second() -> None:
+    variant = (ROOT / "benchmarks" / "walk-settle.toml").read_text().splitlines()[2:]  # after its 2-line header
+    shipped = (ROOT / "src" / "gaitgen" / "gaits" / "walk.toml").read_text().splitlines()
+    assert [v for v in variant if not v.startswith("score_after_s")] == shipped
+    assert load_gait(str(ROOT / "benchmarks" / "walk-settle.toml")).command.score_after_s == 0.5
+
+
 def test_validation_schedules_are_prefixes_of_each_other() -> None:
     """Every validation, champion check and replay sees one schedule, whatever the episode's length."""
     short, long = BOX.validation(30.0), BOX.validation(120.0)

@@ -22,7 +22,7 @@ from gaitgen.envs.reward import EpisodeScore
 from gaitgen.gaits.command import command_at
 from gaitgen.robots import RobotModel
 from gaitgen.sim.task import Task
-from gaitgen.sim.tracking import SETTLE_S, windows
+from gaitgen.sim.tracking import windows
 
 
 class TrackingScore(EpisodeScore):
@@ -45,7 +45,7 @@ class TrackingScore(EpisodeScore):
     def set_schedule(self, row: int, schedule: tuple) -> None:
         """Row `row`'s schedule for its next episode (times from its start, the settle included)."""
         dt = self.dt
-        spans = [s for s in windows(schedule, self.steps * dt, SETTLE_S) if any(schedule[s[0]][1:])]
+        spans = [s for s in windows(schedule, self.steps * dt, self.task.score_after_s) if any(schedule[s[0]][1:])]
         self.schedules[row] = schedule
         self.commands[row] = command_at(schedule, np.arange(self.commands.shape[1]) * self.period)
         self._spans[row] = np.array([(int(round(a / dt)), min(int(round(b / dt)), self.steps)) for _, a, b in spans],

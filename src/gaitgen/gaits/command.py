@@ -42,6 +42,7 @@ class CommandBox:
     segment_s: tuple[float, float] = (2.0, 4.0)  # a training segment's length
     idle: float = 0.1  # share of training segments that command a stop
     surface: float = 0.0  # share of the others drawn on the ellipsoid's surface: the box's edges
+    score_after_s: float = 1.0  # the tracking fitness scores each segment from this long after its change
     accel: tuple[float, float, float] = (0.5, 0.3, 2.0)  # the engine's command slew, per s
     terms: tuple[tuple[str, str, str, tuple[float, float]], ...] = ()  # (joint | "tau", part, term, range)
 
@@ -150,6 +151,6 @@ def parse_command(table: dict[str, Any] | None, side_joints: tuple[str, ...], wh
                 terms.append((joint, part, term, (lo, hi)))
     box = CommandBox(tuple(low), tuple(high), terms=tuple(terms),
                      **{k: tuple(float(v) for v in table[k]) for k in ("default", "sigma", "segment_s", "accel") if k in table},
-                     **{k: float(table[k]) for k in ("idle", "surface") if k in table})
+                     **{k: float(table[k]) for k in ("idle", "surface", "score_after_s") if k in table})
     box.check(box.default, f"{where}command.default")
     return box

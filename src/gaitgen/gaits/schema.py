@@ -71,6 +71,7 @@ SCHEMA = table(
             "segment_s": {**PAIR, "items": {"type": "number", "exclusiveMinimum": 0}},
             "idle": {"type": "number", "minimum": 0, "maximum": 1},
             "surface": {"type": "number", "minimum": 0, "maximum": 1},
+            "score_after_s": {"type": "number", "minimum": 0},
             "genes": {"type": "object", "additionalProperties": {"type": "object"}},
         }, ("vx", "vy", "yaw")),
         "robot": {"type": "object", "additionalProperties": table({

@@ -14,7 +14,7 @@ import numpy as np
 
 from gaitgen.robots import RobotModel
 from gaitgen.sensing.posture import fallen, heading_track
-from gaitgen.sim.tracking import tracking_fitness
+from gaitgen.sim.tracking import SETTLE_S, tracking_fitness
 
 FAILED_FITNESS = -1.0  # below any robot that merely fell (those score about 0 or more)
 METRICS = (
@@ -71,6 +71,7 @@ class Task:
     turn: float = 0.0  # +1: scored on turning left, -1 right, 0: on travel along target
     drift_weight: float = 0.0  # a turning gait's penalty, rad per m of travel
     sigma: tuple[float, float, float] | None = None  # a walk engine's tracking widths (its [command] sigma)
+    score_after_s: float = SETTLE_S  # a walk engine's unscored start of each segment ([command] score_after_s)
 
     @classmethod
     def of(cls, robot: RobotModel, target=FORWARD, heading_weight: float = 0.0, turn: float = 0.0,
@@ -82,7 +83,8 @@ class Task:
     @classmethod
     def for_gait(cls, robot: RobotModel, gait) -> Task:
         task = cls.of(robot, gait.target, gait.heading_weight, gait.turn, gait.drift_weight)
-        return task if gait.command is None else dataclasses.replace(task, sigma=tuple(gait.command.sigma))
+        return task if gait.command is None else dataclasses.replace(task, sigma=tuple(gait.command.sigma),
+                                                                    score_after_s=gait.command.score_after_s)
 
     def fallen(self, height: np.ndarray, quat: np.ndarray) -> np.ndarray:
         return fallen(height, quat, self.stand_height)
@@ -118,7 +120,7 @@ class Task:
         else:
             fitness = (d_target - 0.5 * np.abs(d_side) - self.heading_weight * np.abs(turn)) * standing / episode
         if self.sigma is not None and commands:
-            fitness = tracking_fitness(traj, commands, self.sigma, standing / episode)
+            fitness = tracking_fitness(traj, commands, self.sigma, standing / episode, self.score_after_s)
         failed = np.array([f is not None for f in traj.failure])
         fitness = np.where(failed, FAILED_FITNESS, fitness)
 

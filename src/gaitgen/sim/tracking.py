@@ -58,10 +58,11 @@ def measured(traj, spans: list[tuple[int, float, float]]) -> tuple[np.ndarray, n
     return np.where(finite[..., None], velocity, 0.0), standing & finite
 
 
-def tracking_fitness(traj, schedule, sigma, standing_share: np.ndarray) -> np.ndarray:
-    """The schedule's tracking fitness of every row (rows,), in [-1, 1]: 0 for standing still."""
+def tracking_fitness(traj, schedule, sigma, standing_share: np.ndarray, after_s: float = SETTLE_S) -> np.ndarray:
+    """The schedule's tracking fitness of every row (rows,), in [-1, 1]: 0 for standing still; each
+    segment scored from `after_s` after its change."""
     end_s = traj.torso.shape[1] * traj.timestep
-    spans = [s for s in windows(schedule, end_s, SETTLE_S) if any(schedule[s[0]][1:])]
+    spans = [s for s in windows(schedule, end_s, after_s) if any(schedule[s[0]][1:])]
     if not spans:
         return np.zeros(traj.torso.shape[0])
     velocity, standing = measured(traj, spans)
