@@ -35,6 +35,7 @@ send them one a tick.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping
 
 import numpy as np
@@ -69,11 +70,13 @@ class Driver:
             raise ValueError(f"commands: one or more gaits by name, not {STOP!r}")
         self.robot, self.speeds = robot, dict(speeds or {})
         self.dt = robot.biped.physics.control_period
-        self._blocks = dict(commands)
+        resolve = robot.biped.resolve  # gaits may name a joint by role or by name: the robot's own names from here on
+        self._blocks = {name: dataclasses.replace(block, joints=tuple(map(resolve, block.joints)))
+                        for name, block in commands.items()}
         self.keys = tuple(dict.fromkeys(key for block in self._blocks.values() for key in block.keys))
-        joints: list[str] = []  # the robot's own names: gaits may name a joint by role or by name
+        joints: list[str] = []
         for block in self._blocks.values():
-            joints += [j for j in map(robot.biped.resolve, block.joints) if j not in joints]
+            joints += [j for j in block.joints if j not in joints]
         self.joints = tuple(joints)
         self.joint_ids = robot.joint_ids(self.joints)
         self._index = {joint: k for k, joint in enumerate(self.joints)}
@@ -234,7 +237,7 @@ class Driver:
         return before.toward(after, s, np.full_like(after.gate, s))
 
     def _at(self, block: Block) -> np.ndarray:
-        return np.array([self._index[self.robot.biped.resolve(j)] for j in block.joints], dtype=int)
+        return np.array([self._index[j] for j in block.joints], dtype=int)
 
 
 class _Part:
