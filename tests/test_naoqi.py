@@ -88,16 +88,20 @@ def fresh():
         nao.kill()
 
 
+def deploy_json(nao: NaoqiSim, result: Path, seconds: str) -> tuple[dict, dict]:
+    """`gaitgen deploy RESULT --json` on `nao` for `seconds`, then naoqi-sim stopped: both summaries."""
+    done = subprocess.run(gaitgen("deploy", str(result), "--url", nao.url, "--seconds", seconds, "--json"),
+                          capture_output=True, text=True, env=ENV, cwd=ROOT, timeout=60)
+    served = nao.stop()
+    assert done.returncode == 0, done.stderr
+    return json.loads(done.stdout), served
+
+
 def test_deploy_walks_as_far_as_replay(fresh) -> None:
     from gaitgen.playback.replay import replay
     from gaitgen.results import read_result
 
-    nao = fresh
-    done = subprocess.run(gaitgen("deploy", str(WALK), "--url", nao.url, "--seconds", "10", "--json"),
-                          capture_output=True, text=True, env=ENV, cwd=ROOT, timeout=60)
-    served = nao.stop()
-    assert done.returncode == 0, done.stderr
-    run = json.loads(done.stdout)
+    run, served = deploy_json(fresh, WALK, "10")
     metrics, _ = replay(read_result(WALK), 10.0)
     print(f"\ndeploy {run}\nnaoqi-sim {served}\nreplay distance {metrics.distance_m[0]:.4f} m")
     assert not run["fell"] and not served["fell"]
@@ -461,11 +465,6 @@ def test_a_gait_naming_joints_by_role_is_deployed_under_the_robot_s_names(fresh,
     assert "left_knee" in data["gait"]["toml"] and "LKneePitch" not in json.dumps(data)
     by_role = tmp_path / "by-role.json"
     by_role.write_text(json.dumps(data))
-    nao = fresh
-    done = subprocess.run(gaitgen("deploy", str(by_role), "--url", nao.url, "--seconds", "3", "--json"),
-                          capture_output=True, text=True, env=ENV, cwd=ROOT, timeout=60)
-    served = nao.stop()
-    assert done.returncode == 0, done.stderr
-    run = json.loads(done.stdout)
+    run, served = deploy_json(fresh, by_role, "3")
     assert not run["fell"] and not served["fell"] and run["stopped_by"] == "time", run
     assert run["distance_m"] > 0.5, run
