@@ -4,20 +4,22 @@ window of each segment, against what the segment commanded.
 The measured velocity over a window is the torso's floor displacement, each physics step's turned
 into the heading of that step (so a curve counts as forward travel, not as a chord), divided by
 the window's length; the yaw rate is the heading change over it (unwrapped). The fitness of a
-schedule is, per segment, exp(-sum(((v - c) / sigma)^2)) over its steady part (from SETTLE_S after
-the change to its end) less what standing still would score there, exp(-sum((c / sigma)^2)), so
-standing scores 0 and walking the wrong way less: averaged over the segments that ask to move (a
-stop request fades the stepping out whatever the genes, so it is no measure of them; a fall in it
-still costs), a segment the robot fell in scoring 0, times the share of the episode it stood.
+schedule is, per segment, exp(-sum(((v - c) / sigma)^2)) over its steady part (from the gait's
+`[command] score_after_s`, SETTLE_S unless it says, after the change to its end) less what
+standing still would score there, exp(-sum((c / sigma)^2)), so standing scores 0 and walking the
+wrong way less: averaged over the segments that ask to move (a stop request fades the stepping out
+whatever the genes, so it is no measure of them; a fall in it still costs), a segment the robot
+fell in scoring 0, times the share of the episode it stood.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from gaitgen.gaits.command import CommandBox
 from gaitgen.sensing.posture import heading_track
 
-SETTLE_S = 1.0  # the part of a segment after a change that is not scored: the engine's slew and a step or two
+SETTLE_S = CommandBox.score_after_s  # unscored after a change (the box's default): the engine's slew and a step or two
 MIN_WINDOW_S = 0.5  # a shorter steady part (a schedule's cut-off last segment) is not scored
 
 
