@@ -20,7 +20,7 @@ from gymnasium.utils.env_checker import check_env
 import gaitgen.envs
 from gaitgen.control.base import CommandTable
 from gaitgen.envs import WalkEnv, WalkVectorEnv
-from gaitgen.envs.bench import vector_env_throughput
+from gaitgen.envs.bench import policy_actions, vector_env_throughput
 from gaitgen.envs.physics import observed_model
 from gaitgen.gaits import load_gait
 from gaitgen.playback.replay import replay
@@ -230,6 +230,21 @@ def test_observed_model_is_the_worlds_physics(robot) -> None:
 def test_throughput_benchmark_reports_its_ratio() -> None:
     figures = vector_env_throughput(num_envs=2, seconds=0.2, rounds=1)
     assert figures["vector_env_over_open_loop"] > 0 and figures["vector_env_steps_per_s"] > 0
+    assert figures["policy"] == "random"
+
+
+def test_the_benchmark_policies_draw_seeded_actions_or_hold_the_stand() -> None:
+    envs = WalkVectorEnv(2, episode_s=0.2)
+    try:
+        first, again = (policy_actions(envs, "random", 3, seed=5) for _ in range(2))
+        assert all(np.array_equal(a, b) for a, b in zip(first, again)) and not np.array_equal(first[0], first[1])
+        assert all(envs.action_space.contains(a) for a in first)
+        stand = policy_actions(envs, "stand", 3, seed=5)
+        assert len(stand) == 3 and not np.any(stand[0]) and envs.action_space.contains(stand[0])
+        with pytest.raises(ValueError, match="policy must be one of random, stand"):
+            policy_actions(envs, "greedy", 3, seed=5)
+    finally:
+        envs.close()
 
 
 def test_the_league_robot_is_an_environment_too() -> None:
