@@ -5,15 +5,19 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import pytest
+from mujoco import rollout
 
 from gaitgen.control.gait import GaitController, open_loop_commands
 from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.gaits import Genome, load_gait
 from gaitgen.sim.engine import Engine, run_per_step
 from gaitgen.sim.evaluate import Evaluator
+from gaitgen.sim.state import initial_states
 from gaitgen.sim.task import FAILED_FITNESS, Task
+from gaitgen.sim.threads import RolloutThreads
 from gaitgen.sim.trajectories import Trajectories
 
 SHORT = EpisodeConfig(episode_s=2.0, settle_s=0.5, chunk_s=0.5)
@@ -152,3 +156,26 @@ def test_validation_continues_the_episode_with_the_numbers_of_a_fresh_run(robot)
         assert getattr(continued, name)[0] == getattr(fresh, name)[0], name
     fresh_steps = (training.settle_s + 4.0) / robot.model.opt.timestep
     assert continued_steps < 0.6 * fresh_steps  # only the new part (from the last chunk start) was simulated
+
+
+@pytest.mark.parametrize("threads", [1, 2, 3])
+def test_a_split_rollout_gives_the_numbers_of_mujoco_s_pool(robot, threads):
+    """`RolloutThreads` (the caller one of the threads) steps every row as one call on MuJoCo's pool
+    does, bit for bit, whichever share a row falls in, with fewer rows than threads too."""
+    model = robot.model
+    for rows in (2, 5):
+        state = initial_states(robot, rows)
+        state[:, 1 + model.nq : 4 + model.nq] += np.linspace(-0.3, 0.3, rows)[:, None]  # each row pushed its own way
+        control = robot.stand_ctrl + np.linspace(-0.2, 0.2, rows)[:, None, None] * np.ones((rows, 3, model.nu))
+        expected_states, expected_sensors = rollout.rollout([model] * rows, [mujoco.MjData(model)], state, control)
+        states = np.empty_like(expected_states)
+        sensors = np.empty_like(expected_sensors)
+        split = RolloutThreads(threads)
+        try:
+            split.rollout([model] * rows, [mujoco.MjData(model) for _ in range(threads)], state, control, 3, states,
+                          sensors)
+        finally:
+            split.close()
+        assert np.array_equal(states, expected_states) and np.array_equal(sensors, expected_sensors)
+    with pytest.raises(ValueError, match="threads must be >= 1"):
+        RolloutThreads(0)

@@ -2,8 +2,9 @@
 
 A row is one robot. Each tick the live rows take one servo command each and run the robot's
 physics steps a tick (two at the Nao's 10 ms): one `mujoco.rollout` call for all of them (one
-call per model structure: a world with bumps has more geoms than the flat floor), on C threads
-with one MjData a thread, as the batched closed loop runs (`sim.closed_loop`). A single robot is
+call per model structure: a world with bumps has more geoms than the flat floor), split over
+threads with one MjData each, the caller one of them (`sim.threads.RolloutThreads`), as the
+batched closed loop runs (`sim.closed_loop`). A single robot is
 stepped in Python instead (`sim.runner.step_row`): the same numbers without a thread hand-over.
 Every tick's solve starts cold, as each rollout call does, so both give the same numbers, and an
 evolved closed-loop gait walks here exactly as in its evaluation. `cold_every` (Python stepping
@@ -18,11 +19,11 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
-from mujoco import rollout
 
 from gaitgen.robots import RobotModel
 from gaitgen.sensing.state import FULL
 from gaitgen.sim.runner import step_row
+from gaitgen.sim.threads import RolloutThreads
 from gaitgen.sim.worlds import World
 
 # what the batch model computes: the sole touch sensors (as the closed loop's `touch_model`) and
@@ -41,7 +42,7 @@ def observed_model(robot: RobotModel, world: World, accelerometer: bool = True) 
 class TickPhysics:
     """`rows` robots; `place` puts one in a world at its start, `step` runs one tick of the live ones.
 
-    `threads` rollout threads for a batch; one row is stepped in Python (`python=True`), where
+    `threads` threads for a batch's rollout; one row is stepped in Python (`python=True`), where
     `cold_every` physics steps (default: one tick) start the solver cold.
     """
 
@@ -64,7 +65,7 @@ class TickPhysics:
         self._ngeom = np.full(rows, robot.model.ngeom)  # each row's model structure
         self._at_rest: dict[int, np.ndarray] = {}  # a model's readings at the stand keyframe
         self._datas: dict[int, mujoco.MjData] = {}  # Python stepping / readings at rest: one a row (a model)
-        self._pool = None if self.python else rollout.Rollout(nthread=threads)
+        self._pool = None if self.python else RolloutThreads(threads)
         self._thread_datas: dict[int, list[mujoco.MjData]] = {}
         self.threads = threads
 
@@ -154,8 +155,6 @@ class TickPhysics:
             out_states = states if whole else np.empty((index.size, *states.shape[1:]))
             out_sensors = sensordata if whole else np.empty((index.size, *sensordata.shape[1:]))
             self._pool.rollout(models, datas, np.ascontiguousarray(state[index]),
-                               np.ascontiguousarray(control[index]), nstep=self.substeps,
-                               chunk_size=max(1, -(-index.size // self.threads)), state=out_states,
-                               sensordata=out_sensors, skip_checks=True)
+                               np.ascontiguousarray(control[index]), self.substeps, out_states, out_sensors)
             if not whole:
                 states[index], sensordata[index] = out_states, out_sensors
