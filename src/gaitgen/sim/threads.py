@@ -38,10 +38,12 @@ class RolloutThreads:
         shares = [(k, slice(a, b)) for k, (a, b) in enumerate(zip(edges, edges[1:])) if b > a]
         pending = [self._helpers.submit(self._share, k, rows, models, datas, state, control, nstep, states, sensordata)
                    for k, rows in shares[1:]] if self._helpers else []
-        if shares:
-            self._share(*shares[0], models, datas, state, control, nstep, states, sensordata)
-        for done in pending:
-            done.result()
+        try:
+            if shares:
+                self._share(*shares[0], models, datas, state, control, nstep, states, sensordata)
+        finally:  # the helpers' shares end before the arrays they write to are given back
+            for done in pending:
+                done.result()
 
     def _share(self, k: int, rows: slice, models, datas, state, control, nstep, states, sensordata) -> None:
         self._rollouts[k].rollout(models[rows], [datas[k]], state[rows], control[rows], nstep=nstep,
