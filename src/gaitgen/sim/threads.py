@@ -1,14 +1,15 @@
 """A batch's `mujoco.rollout` call split over threads, the calling thread doing one share itself.
 
-A closed loop (and the vector environment) makes one short rollout call a control tick, with its
-Python between the calls. `mujoco.rollout.Rollout(nthread=N)` wakes all N of its worker threads
-for every call while the caller waits (spinning on the tasks), and the workers sleep again in the
-Python gap: each call paid that hand-over. Here the rows are cut into `threads` contiguous shares;
-the caller rolls out the first on its own thread (`Rollout(nthread=0)`, which releases the GIL)
-while helper threads roll out the others, so one thread fewer is woken and none spins.
-`python benchmarks/vector_env_physics.py` and `gaitgen bench` measure it (docs/results.md,
-"Throughput"). Each row's rollout starts from its own state, cold, whichever thread runs it: the
-same numbers as one call on MuJoCo's pool (a test).
+The vector environment makes one short rollout call a control tick from its main thread, with the
+environment's Python between the calls. `mujoco.rollout.Rollout(nthread=N)` wakes all N of its
+worker threads for every call while the caller waits (spinning on the tasks), and the workers sleep
+again in the Python gap. Here the rows are cut into `threads` contiguous shares; the caller rolls
+out the first on its own thread (`Rollout(nthread=0)`, which releases the GIL) while helper threads
+roll out the others: the environment's steps ran about 1.5x faster so (docs/results.md,
+"Throughput"; `python benchmarks/vector_env_physics.py`). The batched closed loop keeps MuJoCo's
+pool, called from its physics thread: there the split ran as fast at 32 robots and slower at 64.
+Each row's rollout starts from its own state, cold, whichever thread runs it: the same numbers as
+one call on MuJoCo's pool (a test).
 """
 
 from __future__ import annotations
