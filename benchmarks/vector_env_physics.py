@@ -139,6 +139,8 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=10.0)
     parser.add_argument("--action", choices=("joints", "cpg"), default="joints")
     args = parser.parse_args()
+    if args.num_envs < 1 or args.rounds < 1 or not args.seconds > 0:
+        parser.error("--num-envs and --rounds must be >= 1 and --seconds > 0")
     warm, cold = baseline_iterations(args.seconds)
     print(f"open-loop baseline (frontal, mid-range genes): {warm:.2f} Newton iterations a step as it runs, "
           f"{cold:.2f} started cold every tick")
