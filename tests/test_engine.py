@@ -17,7 +17,7 @@ from gaitgen.sim.engine import Engine, run_per_step
 from gaitgen.sim.evaluate import Evaluator
 from gaitgen.sim.state import initial_states
 from gaitgen.sim.task import FAILED_FITNESS, Task
-from gaitgen.sim.threads import RolloutThreads
+from gaitgen.sim.threads import REBALANCE, RolloutThreads, balanced_shares
 from gaitgen.sim.trajectories import Trajectories
 
 SHORT = EpisodeConfig(episode_s=2.0, settle_s=0.5, chunk_s=0.5)
@@ -172,10 +172,39 @@ def test_a_split_rollout_gives_the_numbers_of_mujoco_s_pool(robot, threads):
         sensors = np.empty_like(expected_sensors)
         split = RolloutThreads(threads)
         try:
-            split.rollout([model] * rows, [mujoco.MjData(model) for _ in range(threads)], state, control, 3, states,
-                          sensors)
+            datas = [mujoco.MjData(model) for _ in range(threads)]
+            for _ in range(2 * REBALANCE + 1):  # the shares follow the threads' timings: a row moves between them
+                states[:], sensors[:] = np.nan, np.nan
+                split.rollout([model] * rows, datas, state, control, 3, states, sensors)
+                assert np.array_equal(states, expected_states) and np.array_equal(sensors, expected_sensors)
         finally:
             split.close()
-        assert np.array_equal(states, expected_states) and np.array_equal(sensors, expected_sensors)
     with pytest.raises(ValueError, match="threads must be >= 1"):
         RolloutThreads(0)
+
+
+def test_the_shares_of_a_split_rollout_follow_each_thread_s_speed_and_start():
+    """Every row goes to exactly one thread; a slower or later thread gets fewer, equal ones the same."""
+    assert balanced_shares(64, np.array([1e-4, 1e-4]), np.zeros(2)).tolist() == [32, 32]
+    slow = balanced_shares(64, np.array([1e-4, 2e-4]), np.zeros(2))
+    late = balanced_shares(64, np.array([1e-4, 1e-4]), np.array([0.0, 1e-3]))
+    assert slow.sum() == late.sum() == 64 and slow[1] < 32 and late[1] < 32
+    for rows, per_row, delay in ((1, [1e-4] * 3, [0, 0, 0]), (3, [1e-4] * 3, [0, 1, 1]), (7, [1e-3, 1e-6, 1e-6], [0, 0, 0])):
+        counts = balanced_shares(rows, np.array(per_row), np.array(delay, dtype=float))
+        assert counts.sum() == rows and (counts >= 0).all(), (rows, counts)
+
+
+def test_a_helper_thread_s_error_reaches_the_caller_and_the_threads_go_on(robot):
+    model = robot.model
+    state, control = initial_states(robot, 4), np.tile(robot.stand_ctrl, (4, 2, 1))
+    states, sensors = np.empty((4, 2, state.shape[1])), np.empty((4, 2, model.nsensordata))
+    split = RolloutThreads(2)
+    try:
+        with pytest.raises(IndexError):  # one MjData for two threads: the helper's share has none
+            split.rollout([model] * 4, [mujoco.MjData(model)], state, control, 2, states, sensors)
+        split.rollout([model] * 4, [mujoco.MjData(model) for _ in range(2)], state, control, 2, states, sensors)
+        assert np.isfinite(states).all()
+    finally:
+        split.close()
+    with pytest.raises(RuntimeError, match="closed"):
+        split.rollout([model] * 4, [mujoco.MjData(model)] * 2, state, control, 2, states, sensors)

@@ -146,16 +146,19 @@ class TickPhysics:
                  sensordata: np.ndarray) -> None:
         """One rollout call per model structure (a list of models must agree in their sizes)."""
         ngeom = self._ngeom[rows]
-        for structure in np.unique(ngeom):
-            index = np.flatnonzero(ngeom == structure)
-            models = [self.models[r] for r in rows[index]]  # a list, one a row (skip_checks wants it so)
+        one = ngeom[0] if (ngeom == ngeom[0]).all() else None  # the common case: one structure, one call
+        for structure in (one,) if one is not None else np.unique(ngeom):
+            index = None if one is not None else np.flatnonzero(ngeom == structure)
+            picked = rows if index is None else rows[index]
+            models = [self.models[r] for r in picked]  # a list, one a row (skip_checks wants it so)
             datas = self._thread_datas.get(int(structure))
             if datas is None:
                 datas = self._thread_datas[int(structure)] = [mujoco.MjData(models[0]) for _ in range(self.threads)]
-            whole = index.size == rows.size
-            out_states = states if whole else np.empty((index.size, *states.shape[1:]))
-            out_sensors = sensordata if whole else np.empty((index.size, *sensordata.shape[1:]))
+            if index is None:  # `state` and `control` are this tick's own contiguous arrays
+                self._pool.rollout(models, datas, state, control, self.substeps, states, sensordata)
+                continue
+            out_states = np.empty((index.size, *states.shape[1:]))
+            out_sensors = np.empty((index.size, *sensordata.shape[1:]))
             self._pool.rollout(models, datas, np.ascontiguousarray(state[index]),
                                np.ascontiguousarray(control[index]), self.substeps, out_states, out_sensors)
-            if not whole:
-                states[index], sensordata[index] = out_states, out_sensors
+            states[index], sensordata[index] = out_states, out_sensors

@@ -70,17 +70,21 @@ class EpisodeScore:
         c0 = ticks * self.substeps
         stops = self._checks.check(states, c0)  # each row's clock from its own tick
         first = np.minimum(stops.first, self.substeps - 1)  # the step the episode ends at, else the tick's last
-        broken = stops.ended & stops.broken[np.arange(rows.size), first]
         qpos = self.layout.qpos(states)
-        track = self._track(rows, qpos, first)
-        phi = self._phi(rows, qpos, track, first, c0, stops)
-        last = c0 + first  # the physics step the tick ended at
-        truncated = ~stops.ended & (c0 + self.substeps >= self.steps)
-        ended = stops.ended | truncated
-        standing = np.clip((last + 1 - self.settle_steps) * self.dt, 0.0, self.episode)
-        standing = np.where(stops.ended, standing, self.episode)
-        potential = np.where(ended, phi * standing / self.episode, phi)
-        potential = np.where(broken, FAILED_FITNESS, potential)
+        phi = self._phi(rows, qpos, self._track(rows, qpos, first), first, c0, stops)
+        truncated = c0 + self.substeps >= self.steps
+        fell = stops.ended.any()
+        if fell:
+            truncated &= ~stops.ended
+        potential, broken = phi, np.zeros(rows.size, dtype=bool)
+        if fell or truncated.any():  # an episode ends: phi x t_standing / T (most ticks skip it)
+            ended = stops.ended | truncated
+            broken = stops.ended & stops.broken[np.arange(rows.size), first]
+            last = c0 + first  # the physics step the tick ended at
+            standing = np.clip((last + 1 - self.settle_steps) * self.dt, 0.0, self.episode)
+            standing = np.where(stops.ended, standing, self.episode)
+            potential = np.where(ended, phi * standing / self.episode, phi)
+            potential = np.where(broken, FAILED_FITNESS, potential)
         reward = potential - self.potential[rows]
         self.potential[rows], self.failed[rows] = potential, broken
         self.terminated[rows], self.truncated[rows] = stops.ended, truncated

@@ -13,7 +13,7 @@ FALL_TILT_RAD = np.deg2rad(50.0)
 
 def tilt(quat: np.ndarray) -> np.ndarray:
     """Angle between the torso's z axis and the world's vertical, from (..., 4) wxyz quaternions."""
-    w, x, y, z = np.moveaxis(quat, -1, 0)
+    x, y = quat[..., 1], quat[..., 2]  # indexed, not unpacked: a batch's tick is a few microseconds
     up_z = 1.0 - 2.0 * (x * x + y * y)
     return np.arccos(np.minimum(np.maximum(up_z, -1.0), 1.0))  # a clip (cheaper: robots.model.limit_targets)
 
@@ -25,7 +25,7 @@ def tilt_of_angles(roll: float, pitch: float) -> float:
 
 def heading(quat: np.ndarray) -> np.ndarray:
     """Yaw of the torso's forward (x) axis projected on the floor, radians."""
-    w, x, y, z = np.moveaxis(quat, -1, 0)
+    w, x, y, z = quat[..., 0], quat[..., 1], quat[..., 2], quat[..., 3]
     return np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 

@@ -62,6 +62,17 @@ def touch_model(robot: RobotModel) -> mujoco.MjModel:
     return spec.compile()
 
 
+def _index(index: np.ndarray) -> np.ndarray | slice:
+    """An index as a slice when it is a run of consecutive addresses (it reads a view, not a copy)."""
+    if index.size and (np.diff(index) == 1).all():
+        return slice(int(index[0]), int(index[-1]) + 1)
+    return index
+
+
+def _size(index: np.ndarray | slice) -> int:
+    return index.stop - index.start if isinstance(index, slice) else index.size
+
+
 class StateSensors:
     """`state_keys` values from full-physics states and the touch sensors of a given model."""
 
@@ -69,11 +80,13 @@ class StateSensors:
         self.keys = state_keys(robot)
         self.index = {key: k for k, key in enumerate(self.keys)}
         self.layout = StateLayout.of(model)
-        self._q = np.array([model.joint(j.name).qposadr[0] for j in robot.biped.hinges])
-        self._touch = [np.array([model.sensor(name).adr[0] for name, _, _ in foot.fsr]) for foot in robot.biped.feet]
+        self._q = _index(np.array([model.joint(j.name).qposadr[0] for j in robot.biped.hinges]))
+        self._touch = [_index(np.array([model.sensor(name).adr[0] for name, _, _ in foot.fsr]))
+                       for foot in robot.biped.feet]
         self._gravity = float(-model.opt.gravity[2])
-        feet = sum(cells.size + 1 for cells in self._touch)
-        self._part = (("joints",) * self._q.size + ("feet",) * feet + ("torso",) * 3 + ("gyro",) * 3
+        self._joints = len(robot.biped.hinges)
+        feet = sum(_size(cells) + 1 for cells in self._touch)
+        self._part = (("joints",) * self._joints + ("feet",) * feet + ("torso",) * 3 + ("gyro",) * 3
                       + ("odometry",) * 2 + ("torso",))
         assert len(self._part) == len(self.keys), "state_keys and read's columns disagree"
 
@@ -83,15 +96,16 @@ class StateSensors:
         fills only those columns, the rest left unset: a controller's few readings, not all 40."""
         qpos, qvel = self.layout.qpos(states), self.layout.qvel(states)
         out = np.empty((states.shape[0], len(self.keys)))
-        col = self._q.size
+        col = self._joints
         if "joints" in parts:
             out[:, :col] = qpos[:, self._q]
         for cells in self._touch:
+            size = _size(cells)
             if "feet" in parts:
                 kg = np.maximum(sensordata[:, cells], 0.0) / self._gravity
-                out[:, col : col + cells.size] = kg
-                out[:, col + cells.size] = kg.sum(axis=1)
-            col += cells.size + 1
+                out[:, col : col + size] = kg
+                out[:, col + size] = kg.sum(axis=1)
+            col += size + 1
         if "torso" in parts:
             out[:, col : col + 3] = torso_angles(qpos[:, 3:7].T).T
             out[:, col + 8] = out[:, col + 2]  # the heading is the torso's yaw (AngleZ): the same formula

@@ -146,7 +146,7 @@ class Recorder:
         qpos, qvel = self.layout.qpos(states), self.layout.qvel(states)
         expected = (np.asarray(c0)[..., None] + 1 + np.arange(n)) * timestep  # (n,) or (rows, n)
         sane = np.isfinite(states).all(axis=2) & (np.abs(self.layout.time(states) - expected) < 0.5 * timestep)
-        sane &= np.abs(np.nan_to_num(qvel[:, :, 6:], nan=np.inf)).max(axis=2) < MAX_JOINT_SPEED
+        sane &= np.abs(qvel[:, :, 6:]).max(axis=2) < MAX_JOINT_SPEED  # a NaN's max is NaN: not below
         broken = ~sane
         stop = self.task.fallen(qpos[:, :, 2], qpos[:, :, 3:7]) | broken
         ended = stop.any(axis=1)
