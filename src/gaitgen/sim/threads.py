@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import queue
 import threading
-
 import time
 
 import mujoco
