@@ -91,6 +91,7 @@ class CommandShaper:
         self.previous = np.tile(self.stand, (population, 1))
         self.wanted = self.previous.copy()
         self._stand_rows = self.previous.copy()  # copied each tick: np.tile costs more than the copy
+        self._stand_gait = self.stand[joint_ids]  # the gait joints' stand pose
 
     def __call__(self, tick: int, cpg: np.ndarray, offset: np.ndarray | None = None,
                  fade: float = 1.0) -> np.ndarray:
@@ -98,7 +99,7 @@ class CommandShaper:
         stop) takes the whole command, swing and posture, back to the stand pose."""
         weight = fade * blend_weight(tick * self.robot.biped.physics.control_period, self.settle_s)
         wanted = self._stand_rows.copy()
-        stand = self.stand[self.joint_ids]
+        stand = self._stand_gait
         wanted[:, self.joint_ids] = stand + weight * (cpg - stand)
         if offset is not None:
             wanted = wanted + weight * offset

@@ -24,7 +24,7 @@ from gaitgen.gaits import Gait, load_gait
 from gaitgen.results import Result, read_result, shipped_results
 from gaitgen.robots import DEFAULT_ROBOT, RobotModel, load
 from gaitgen.sensing.keys import sensor_keys
-from gaitgen.sensing.state import StateSensors, columns
+from gaitgen.sensing.state import StateSensors, as_slice, columns
 from gaitgen.sim.evaluate import gait_worlds
 from gaitgen.sim.state import Start, initial_states
 from gaitgen.sim.task import Task
@@ -128,9 +128,9 @@ class WalkBatch:
         self.physics = TickPhysics(robot, rows, threads, python=True if cold is not None else None, cold_every=cold)
         model = observed_model(robot, World(), setup.accelerometer)
         self.sensors = StateSensors(robot, model)
-        self._accel = int(model.sensor("accelerometer").adr[0]) + np.arange(3) if setup.accelerometer else \
-            np.arange(0)
-        self._observed = columns(self.sensors.keys, sensor_keys(robot, accelerometer=False))
+        self._accel = as_slice(int(model.sensor("accelerometer").adr[0]) + np.arange(3) if setup.accelerometer else
+                               np.arange(0))
+        self._observed = as_slice(columns(self.sensors.keys, sensor_keys(robot, accelerometer=False)))
         self._wanted = columns(self.sensors.keys, self.controller.keys)
         self.observation_keys = observation_keys(setup, robot, self.gait)
         bounds = np.array([bound(k) for k in self.observation_keys])

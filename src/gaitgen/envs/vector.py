@@ -58,6 +58,7 @@ class WalkVectorEnv(VectorEnv):
         self.action_space = batch_space(self.single_action_space, num_envs)
         self._rngs: list[np.random.Generator] | None = None
         self._ended = np.zeros(num_envs, dtype=bool)
+        self._all = np.arange(num_envs)
         self.steps_simulated = 0  # physics steps run (a restart runs none)
 
     @property
@@ -83,6 +84,10 @@ class WalkVectorEnv(VectorEnv):
         if self._rngs is None:
             raise RuntimeError("call reset() first")
         ended, batch, n = self._ended.copy(), self.batch, self.num_envs
+        if not ended.any():  # the common tick: every robot steps, nothing restarts
+            obs, rewards = batch.step(actions, self._all)
+            self.steps_simulated += n * batch.robot.control_substeps
+            return self._returned(obs, rewards, batch.score.terminated.copy(), batch.score.truncated.copy())
         live = np.flatnonzero(~ended)
         obs = np.empty((n, len(self.observation_keys)), dtype=np.float32)
         rewards, terminated, truncated = np.zeros(n), np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
@@ -90,9 +95,14 @@ class WalkVectorEnv(VectorEnv):
             obs[live], rewards[live] = batch.step(actions, live)
             terminated[live], truncated[live] = batch.score.terminated[live], batch.score.truncated[live]
             self.steps_simulated += live.size * batch.robot.control_substeps
-        if ended.any():  # NEXT_STEP: the sub-environments that ended last step start again
-            rows = np.flatnonzero(ended)
-            obs[rows] = batch.restart(rows, [self._rngs[r] for r in rows])
+        rows = np.flatnonzero(ended)  # NEXT_STEP: the sub-environments that ended last step start again
+        obs[rows] = batch.restart(rows, [self._rngs[r] for r in rows])
+        return self._returned(obs, rewards, terminated, truncated)
+
+    def _returned(self, obs: np.ndarray, rewards: np.ndarray, terminated: np.ndarray,
+                  truncated: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict]:
+        """A step's return, the ended sub-environments' fitness in `info` (SAME_STEP: restarted now)."""
+        batch = self.batch
         self._ended = terminated | truncated
         if not self._ended.any():
             return obs, rewards, terminated, truncated, {}

@@ -62,7 +62,7 @@ def touch_model(robot: RobotModel) -> mujoco.MjModel:
     return spec.compile()
 
 
-def _index(index: np.ndarray) -> np.ndarray | slice:
+def as_slice(index: np.ndarray) -> np.ndarray | slice:
     """An index as a slice when it is a run of consecutive addresses (it reads a view, not a copy)."""
     if index.size and (np.diff(index) == 1).all():
         return slice(int(index[0]), int(index[-1]) + 1)
@@ -80,8 +80,8 @@ class StateSensors:
         self.keys = state_keys(robot)
         self.index = {key: k for k, key in enumerate(self.keys)}
         self.layout = StateLayout.of(model)
-        self._q = _index(np.array([model.joint(j.name).qposadr[0] for j in robot.biped.hinges]))
-        self._touch = [_index(np.array([model.sensor(name).adr[0] for name, _, _ in foot.fsr]))
+        self._q = as_slice(np.array([model.joint(j.name).qposadr[0] for j in robot.biped.hinges]))
+        self._touch = [as_slice(np.array([model.sensor(name).adr[0] for name, _, _ in foot.fsr]))
                        for foot in robot.biped.feet]
         self._gravity = float(-model.opt.gravity[2])
         self._joints = len(robot.biped.hinges)

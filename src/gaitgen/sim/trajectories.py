@@ -145,8 +145,12 @@ class Recorder:
         n = states.shape[1]
         qpos, qvel = self.layout.qpos(states), self.layout.qvel(states)
         expected = (np.asarray(c0)[..., None] + 1 + np.arange(n)) * timestep  # (n,) or (rows, n)
-        sane = np.isfinite(states).all(axis=2) & (np.abs(self.layout.time(states) - expected) < 0.5 * timestep)
-        sane &= np.abs(qvel[:, :, 6:]).max(axis=2) < MAX_JOINT_SPEED  # a NaN's max is NaN: not below
+        clock = np.abs(self.layout.time(states) - expected) < 0.5 * timestep
+        speed = np.abs(qvel[:, :, 6:])  # a NaN's max is NaN: not below the limit
+        if clock.all() and np.isfinite(states).all() and speed.max(initial=0.0) < MAX_JOINT_SPEED:
+            sane = np.ones(states.shape[:2], dtype=bool)  # the common case, from three whole-array tests
+        else:
+            sane = np.isfinite(states).all(axis=2) & clock & (speed.max(axis=2, initial=0.0) < MAX_JOINT_SPEED)
         broken = ~sane
         stop = self.task.fallen(qpos[:, :, 2], qpos[:, :, 3:7]) | broken
         ended = stop.any(axis=1)
