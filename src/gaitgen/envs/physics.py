@@ -4,7 +4,7 @@ A row is one robot. Each tick the live rows take one servo command each and run 
 physics steps a tick (two at the Nao's 10 ms): one `mujoco.rollout` call for all of them (one
 call per model structure: a world with bumps has more geoms than the flat floor), split over
 threads with one MjData each, the caller one of them (`sim.threads.RolloutThreads`): the numbers
-of the batched closed loop (`sim.closed_loop`), which steps its ticks on MuJoCo's pool. A single
+of the batched closed loop (`sim.closed_loop`), which splits its ticks the same way. A single
 robot is stepped in Python instead (`sim.runner.step_row`): the same numbers without a thread
 hand-over.
 Every tick's solve starts cold, as each rollout call does, so both give the same numbers, and an

@@ -21,6 +21,7 @@ import numpy as np
 from mujoco import rollout
 
 from gaitgen.sensing.state import FULL
+from gaitgen.sim.threads import RolloutThreads
 
 
 class ChunkPhysics(Protocol):
@@ -100,8 +101,10 @@ class RolloutPhysics:
     """`mujoco.rollout` on `workers` threads (one MjData each), each chunk in the background.
 
     `sensors`: keep each row's sensor readings after its chunk's last step (`touch(rows)`), for a
-    closed loop; `per_thread`: one rollout task a thread, for chunks too short to share out in
-    rollout's default small tasks (a one-tick chunk runs 13 % faster); `keep_warm`: step each row
+    closed loop; `per_thread`: one share of the rows a thread, the physics thread one of them
+    (`threads.RolloutThreads`), for chunks too short to share out in rollout's default small tasks
+    (a one-tick chunk ran 13 % faster with one task a thread, and about 6 % faster again split so,
+    docs/results.md "Throughput"); `keep_warm`: step each row
     in Python on an MjData of its own that lives from chunk to chunk, so the solver's warm start
     carries over as in a plain MuJoCo loop (rollout starts every call cold): the check that a walk
     does not depend on where the chunks fall. Subclasses may give each row its own model
@@ -115,7 +118,7 @@ class RolloutPhysics:
         self.model, self.workers, self.sensors, self.per_thread = model, workers, sensors, per_thread
         self.keep_warm, self._kept = keep_warm, {}
         self._datas = [mujoco.MjData(model) for _ in range(workers)]
-        self._pool = rollout.Rollout(nthread=workers)
+        self._pool = RolloutThreads(workers) if per_thread else rollout.Rollout(nthread=workers)
         self._thread = ThreadPoolExecutor(max_workers=1, thread_name_prefix="physics")
         self.rows, self.sensordata = np.empty(0, dtype=int), np.empty((0, model.nsensordata))
 
@@ -128,16 +131,18 @@ class RolloutPhysics:
 
     def _run(self, rows: np.ndarray, state: np.ndarray, control: np.ndarray) -> np.ndarray:
         rows_n, nstep = state.shape[0], control.shape[1]
-        chunk = max(1, -(-rows_n // self.workers)) if self.per_thread else None  # None: rollout's own default
         model = self.model_for(rows)
         states = np.empty((rows_n, nstep, state.shape[1]))
         sensordata = np.empty((rows_n, nstep, self.model.nsensordata))
         if self.keep_warm:
             self._step_kept(rows, model, state, control, states, sensordata)
+        elif self.per_thread:
+            self._pool.rollout(model if isinstance(model, list) else [model] * rows_n, self._datas,
+                               np.ascontiguousarray(state), np.ascontiguousarray(control), nstep, states, sensordata)
         else:
             self._pool.rollout(model if isinstance(model, list) else [model] * rows_n, self._datas,
                                np.ascontiguousarray(state), np.ascontiguousarray(control), nstep=nstep,
-                               chunk_size=chunk, state=states, sensordata=sensordata, skip_checks=True)
+                               state=states, sensordata=sensordata, skip_checks=True)
         if self.sensors:
             self.rows, self.sensordata = rows, sensordata[:, -1]
         return states

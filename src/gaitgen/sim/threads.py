@@ -6,8 +6,8 @@ worker threads for every call while the caller waits (spinning on the tasks), an
 again in the Python gap. Here the rows are cut into `threads` contiguous shares; the caller rolls
 out the first on its own thread (`Rollout(nthread=0)`, which releases the GIL) while helper threads
 roll out the others: the environment's steps ran about 1.5x faster so (docs/results.md,
-"Throughput"; `python benchmarks/vector_env_physics.py`). The batched closed loop keeps MuJoCo's
-pool, called from its physics thread: there the split ran as fast at 32 robots and slower at 64.
+"Throughput"; `python benchmarks/vector_env_physics.py`). The batched closed loop's one-tick calls
+(`runner.RolloutPhysics(per_thread=True)`, from its physics thread) are split the same way.
 Each row's rollout starts from its own state, cold, whichever thread runs it: the same numbers as
 one call on MuJoCo's pool (a test). So the shares can follow the threads' measured speeds: a helper
 starts tens of microseconds after the caller and often runs slower (it slept through the Python
