@@ -101,13 +101,13 @@ class RolloutPhysics:
     """`mujoco.rollout` on `workers` threads (one MjData each), each chunk in the background.
 
     `sensors`: keep each row's sensor readings after its chunk's last step (`touch(rows)`), for a
-    closed loop; `per_thread`: one share of the rows a thread, the physics thread one of them
-    (`threads.RolloutThreads`), for chunks too short to share out in rollout's default small tasks
-    (a one-tick chunk ran 13 % faster with one task a thread, and about 6 % faster again split so,
-    docs/results.md "Throughput"); `keep_warm`: step each row
-    in Python on an MjData of its own that lives from chunk to chunk, so the solver's warm start
-    carries over as in a plain MuJoCo loop (rollout starts every call cold): the check that a walk
-    does not depend on where the chunks fall. Subclasses may give each row its own model
+    closed loop; `per_thread`: a closed loop's one-tick chunks, run on the calling thread (it waits
+    for them anyway: no hand-over to the background thread) and split between it and helper
+    threads, one share of the rows a thread (`threads.RolloutThreads`): too short to share out in
+    rollout's default small tasks (docs/results.md, "Throughput", says what each step gained);
+    `keep_warm`: step each row in Python on an MjData of its own that lives from chunk to chunk, so
+    the solver's warm start carries over as in a plain MuJoCo loop (rollout starts every call
+    cold): the check that a walk does not depend on where the chunks fall. Subclasses may give each row its own model
     (`model_for`) or change the state and controls a chunk starts with (`start`).
     """
 
@@ -123,7 +123,14 @@ class RolloutPhysics:
         self.rows, self.sensordata = np.empty(0, dtype=int), np.empty((0, model.nsensordata))
 
     def start(self, rows: np.ndarray, c0: int, state: np.ndarray, control: np.ndarray) -> Future:
-        return self._thread.submit(self._run, rows, state, control)
+        if not self.per_thread:
+            return self._thread.submit(self._run, rows, state, control)
+        done: Future = Future()  # a closed loop's tick: run here, its caller waits for it anyway (no hand-over)
+        try:
+            done.set_result(self._run(rows, state, control))
+        except Exception as error:  # raised where a background chunk's would be: at result()
+            done.set_exception(error)
+        return done
 
     def model_for(self, rows: np.ndarray):
         """The model of these rows: one for all (or, in a subclass, a list of one a row)."""
