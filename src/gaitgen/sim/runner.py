@@ -82,13 +82,19 @@ def run_chunks(physics: ChunkPhysics, state: np.ndarray, source: ChunkSource, re
         c1 = c0 + control.shape[1]
         simulated += alive.size * (c1 - c0)
         stops = recorder.stops(states, c0)
-        going = ~np.asarray(stops.ended)
-        survivors, last = alive[going], states[going, -1]
+        ended = np.asarray(stops.ended)
+        if ended.any():
+            going = ~ended
+            survivors, kept = alive[going], states[going]
+        else:  # the usual chunk: no row to drop (no copies of a closed loop's every tick)
+            survivors, kept = alive, states
+        last = kept[:, -1]
         if not source.prefetch and survivors.size:
-            upcoming = source.next(survivors, states[going])
+            upcoming = source.next(survivors, kept)
         pending, next_control = None, None
         if upcoming is not None and survivors.size:  # start the next chunk before the bookkeeping
-            next_control = np.repeat(upcoming[survivors], substeps, axis=1)
+            rows = upcoming if survivors.size == upcoming.shape[0] else upcoming[survivors]  # all rows: in order
+            next_control = np.repeat(rows, substeps, axis=1)
             recorder.started(survivors, c1, last)
             pending = physics.start(survivors, c1, last, next_control)
         recorder.record(alive, c0, states, control, stops)
