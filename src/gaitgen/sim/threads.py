@@ -2,16 +2,16 @@
 
 The vector environment makes one short rollout call a control tick from its main thread, with the
 environment's Python between the calls. `mujoco.rollout.Rollout(nthread=N)` wakes all N of its
-worker threads for every call while the caller waits (spinning on the tasks), and the workers sleep
+worker threads for every call while the caller waits idle, and the workers sleep
 again in the Python gap. Here the rows are cut into `threads` contiguous shares; the caller rolls
 out the first on its own thread (`Rollout(nthread=0)`, which releases the GIL) while helper threads
 roll out the others: the environment's steps ran about 1.5x faster so (docs/results.md,
 "Throughput"; `python benchmarks/vector_env_physics.py`). The batched closed loop's one-tick calls
-(`runner.RolloutPhysics(per_thread=True)`, from its physics thread) are split the same way.
+(`runner.RolloutPhysics(per_thread=True)`, made on the loop's own thread) are split the same way.
 Each row's rollout starts from its own state, cold, whichever thread runs it: the same numbers as
 one call on MuJoCo's pool (a test). So the shares can follow the threads' measured speeds: a helper
 starts tens of microseconds after the caller and often runs slower (it slept through the Python
-gap), and equal shares left the caller waiting for it a tenth of the call (`balanced_shares`).
+gap), and equal shares often left the caller waiting for it (`balanced_shares`).
 """
 
 from __future__ import annotations
@@ -30,7 +30,8 @@ REBALANCE = 10  # calls between new shares
 
 def balanced_shares(rows: int, per_row: np.ndarray, delay: np.ndarray) -> np.ndarray:
     """Rows for each thread so that all end together: thread k starts `delay[k]` s after the call
-    and takes `per_row[k]` s a row. The caller (thread 0) takes what rounding leaves."""
+    and takes `per_row[k]` s a row. The caller (thread 0) takes what rounding leaves; a thread given
+    none (a batch of fewer rows than it would take well) keeps its estimates until it runs again."""
     speed = 1.0 / per_row
     end = (rows + (delay * speed).sum()) / speed.sum()  # the common end: sum_k (end - delay_k) speed_k = rows
     counts = np.clip(np.floor((end - delay) * speed), 0, rows).astype(int)
