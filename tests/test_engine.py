@@ -13,8 +13,10 @@ from mujoco import rollout
 from gaitgen.control.gait import GaitController, open_loop_commands
 from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.gaits import Genome, load_gait
+from gaitgen.sensing.state import touch_model
 from gaitgen.sim.engine import Engine, run_per_step
 from gaitgen.sim.evaluate import Evaluator
+from gaitgen.sim.runner import RolloutPhysics
 from gaitgen.sim.state import initial_states
 from gaitgen.sim.task import FAILED_FITNESS, Task
 from gaitgen.sim.threads import REBALANCE, RolloutThreads, balanced_shares
@@ -208,3 +210,24 @@ def test_a_helper_thread_s_error_reaches_the_caller_and_the_threads_go_on(robot)
         split.close()
     with pytest.raises(RuntimeError, match="closed"):
         split.rollout([model] * 4, [mujoco.MjData(model)] * 2, state, control, 2, states, sensors)
+
+
+def test_a_closed_loop_tick_runs_on_the_calling_thread_and_reports_its_failure_at_result(robot):
+    """`RolloutPhysics(per_thread=True)` (the closed loop's) steps a tick before `start` returns, on the
+    caller's thread, with the numbers of the background path; a failure surfaces at `result()`."""
+    model = touch_model(robot)
+    state = initial_states(robot, 4)
+    control = np.tile(robot.stand_ctrl, (4, 2, 1))
+    inline, background = (RolloutPhysics(model, 2, sensors=True, per_thread=p) for p in (True, False))
+    try:
+        tick = inline.start(np.arange(4), 0, state, control)
+        assert tick.done()
+        expected = background.start(np.arange(4), 0, state, control).result()
+        assert np.array_equal(tick.result(), expected)
+        assert np.array_equal(inline.touch(np.arange(4)), background.touch(np.arange(4)))
+        broken = inline.start(np.arange(4), 0, None, control)  # no state: the tick fails in Python
+        with pytest.raises(AttributeError):
+            broken.result()
+    finally:
+        inline.close()
+        background.close()
