@@ -113,8 +113,9 @@ class RolloutPhysics:
     rollout's default small tasks (docs/results.md, "Throughput", says what each step gained);
     `keep_warm`: step each row in Python on an MjData of its own that lives from chunk to chunk, so
     the solver's warm start carries over as in a plain MuJoCo loop (rollout starts every call
-    cold): the check that a walk does not depend on where the chunks fall. Subclasses may give each row its own model
-    (`model_for`) or change the state and controls a chunk starts with (`start`).
+    cold): the check that a walk does not depend on where the chunks fall. Subclasses may give
+    each row its own model (`model_for`) or change the state and controls a chunk starts with
+    (`start`).
     """
 
     def __init__(self, model: mujoco.MjModel, workers: int, sensors: bool = False, per_thread: bool = False,
@@ -125,7 +126,8 @@ class RolloutPhysics:
         self.keep_warm, self._kept = keep_warm, {}
         self._datas = [mujoco.MjData(model) for _ in range(workers)]
         self._pool = RolloutThreads(workers) if per_thread else rollout.Rollout(nthread=workers)
-        self._thread = ThreadPoolExecutor(max_workers=1, thread_name_prefix="physics")
+        # open-loop chunks run in the background; a closed loop's ticks on the caller (`start`)
+        self._thread = None if per_thread else ThreadPoolExecutor(max_workers=1, thread_name_prefix="physics")
         self.rows, self.sensordata = np.empty(0, dtype=int), np.empty((0, model.nsensordata))
 
     def start(self, rows: np.ndarray, c0: int, state: np.ndarray, control: np.ndarray) -> Future:
@@ -175,7 +177,8 @@ class RolloutPhysics:
         return self.sensordata[np.searchsorted(self.rows, rows)]
 
     def close(self) -> None:
-        self._thread.shutdown()
+        if self._thread is not None:
+            self._thread.shutdown()
         self._pool.close()
 
 

@@ -191,7 +191,8 @@ class WorldPhysics(RolloutPhysics):
 
     def __init__(self, robot: RobotModel, models: list[mujoco.MjModel], worlds: Sequence[World],
                  push_steps: np.ndarray, workers: int, touch: bool, keep_warm: bool = False) -> None:
-        super().__init__(models[0], workers, sensors=touch, keep_warm=keep_warm)
+        # a closed loop (it reads the touch sensors) runs its one-tick chunks as `engine.closed_loop` does
+        super().__init__(models[0], workers, sensors=touch, per_thread=touch, keep_warm=keep_warm)
         self.models, self._single = models, all(m is models[0] for m in models)
         self.push_steps, self._kick = push_steps, np.zeros((len(worlds), 3))
         for row, (world, model) in enumerate(zip(worlds, models)):
