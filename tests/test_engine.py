@@ -21,6 +21,7 @@ from gaitgen.sim.state import initial_states
 from gaitgen.sim.task import FAILED_FITNESS, Task
 from gaitgen.sim.threads import REBALANCE, RolloutThreads, balanced_shares
 from gaitgen.sim.trajectories import Trajectories
+from gaitgen.sim.worlds import BumpField, World
 
 SHORT = EpisodeConfig(episode_s=2.0, settle_s=0.5, chunk_s=0.5)
 
@@ -174,15 +175,40 @@ def test_a_split_rollout_gives_the_numbers_of_mujoco_s_pool(robot, threads):
         sensors = np.empty_like(expected_sensors)
         split = RolloutThreads(threads)
         try:
-            datas = [mujoco.MjData(model) for _ in range(threads)]
             for _ in range(2 * REBALANCE + 1):  # the shares follow the threads' timings: a row moves between them
                 states[:], sensors[:] = np.nan, np.nan
-                split.rollout([model] * rows, datas, state, control, 3, states, sensors)
+                split.rollout([model] * rows, state, control, 3, states, sensors)
                 assert np.array_equal(states, expected_states) and np.array_equal(sensors, expected_sensors)
         finally:
             split.close()
     with pytest.raises(ValueError, match="threads must be >= 1"):
         RolloutThreads(0)
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_a_split_rollout_runs_rows_of_several_model_structures_in_one_call(robot, threads):
+    """Rows in worlds with and without bumps (more geoms) in one call: each row's numbers those of
+    MuJoCo's pool on its own structure, whether the structures come in runs or interleaved."""
+    flat = World().model(robot, sensors=True)
+    bumpy = World(bumps=BumpField(60, 0.01, seed=3)).model(robot, sensors=True)
+    assert bumpy.ngeom > flat.ngeom
+    rows = 6
+    state = initial_states(robot, rows)
+    state[:, 1 + flat.nq : 4 + flat.nq] += np.linspace(-0.3, 0.3, rows)[:, None]
+    control = robot.stand_ctrl + np.linspace(-0.2, 0.2, rows)[:, None, None] * np.ones((rows, 3, flat.nu))
+    for bumped in (np.array([0, 0, 0, 1, 1, 1], bool), np.array([0, 1, 0, 1, 1, 0], bool)):
+        models = [bumpy if b else flat for b in bumped]
+        expected = np.empty((rows, 3, state.shape[1]))
+        for model, where in ((flat, ~bumped), (bumpy, bumped)):
+            expected[where] = rollout.rollout(model, mujoco.MjData(model), state[where], control[where])[0]
+        states, sensors = np.full_like(expected, np.nan), np.empty((rows, 3, flat.nsensordata))
+        split = RolloutThreads(threads)
+        try:
+            for _ in range(REBALANCE + 1):
+                split.rollout(models, state, control, 3, states, sensors, np.array([m.ngeom for m in models]))
+                assert np.array_equal(states, expected)
+        finally:
+            split.close()
 
 
 def test_the_shares_of_a_split_rollout_follow_each_thread_s_speed_and_start():
@@ -202,14 +228,14 @@ def test_a_helper_thread_s_error_reaches_the_caller_and_the_threads_go_on(robot)
     states, sensors = np.empty((4, 2, state.shape[1])), np.empty((4, 2, model.nsensordata))
     split = RolloutThreads(2)
     try:
-        with pytest.raises(IndexError):  # one MjData for two threads: the helper's share has none
-            split.rollout([model] * 4, [mujoco.MjData(model)], state, control, 2, states, sensors)
-        split.rollout([model] * 4, [mujoco.MjData(model) for _ in range(2)], state, control, 2, states, sensors)
+        with pytest.raises(IndexError):  # structure keys for the caller's two rows only: the helper's share has none
+            split.rollout([model] * 4, state, control, 2, states, sensors, np.zeros(2, dtype=int))
+        split.rollout([model] * 4, state, control, 2, states, sensors)
         assert np.isfinite(states).all()
     finally:
         split.close()
     with pytest.raises(RuntimeError, match="closed"):
-        split.rollout([model] * 4, [mujoco.MjData(model)] * 2, state, control, 2, states, sensors)
+        split.rollout([model] * 4, state, control, 2, states, sensors)
 
 
 def test_a_closed_loop_tick_runs_on_the_calling_thread_and_reports_its_failure_at_result(robot):

@@ -28,9 +28,10 @@ from gaitgen.results import read_result
 from gaitgen.sensing.keys import sensor_keys
 from gaitgen.sim.engine import closed_loop
 from gaitgen.sim.evaluate import gait_worlds
+from gaitgen.sim.in_worlds import simulate
 from gaitgen.sim.runner import step_row
 from gaitgen.sim.state import initial_states
-from gaitgen.sim.worlds import World, simulate
+from gaitgen.sim.worlds import World
 
 
 def _episode(env: WalkEnv, actions) -> tuple[float, np.ndarray, bool, dict]:
@@ -140,7 +141,7 @@ def test_vector_env_restarts_on_the_next_step_and_scores_every_episode() -> None
 
 
 def test_rewards_add_up_in_randomised_worlds() -> None:
-    """Pushes, delays, bumps, scaled physics and perturbed starts, against `sim.worlds.simulate`."""
+    """Pushes, delays, bumps, scaled physics and perturbed starts, against `sim.in_worlds.simulate`."""
     env = WalkEnv(gait="frontal-robust", action="cpg", worlds=3, episode_s=2.0, start_noise_rad=1e-3)
     random = 0
     for seed in range(3):

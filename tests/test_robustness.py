@@ -18,8 +18,9 @@ from gaitgen.gaits import Genome, load_gait
 from gaitgen.playback.replay import replay
 from gaitgen.results import read_result
 from gaitgen.sim.engine import closed_loop
+from gaitgen.sim.in_worlds import simulate
 from gaitgen.sim.task import Task
-from gaitgen.sim.worlds import Box, BumpField, Push, Ranges, World, draw, push_step, simulate
+from gaitgen.sim.worlds import Box, BumpField, Push, Ranges, World, draw, push_step
 
 WALK = Path(__file__).parent / "data" / "frontal-walk.json"
 SECONDS = 3.0

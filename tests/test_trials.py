@@ -20,9 +20,10 @@ from gaitgen.cli import main
 from gaitgen.evolve.champion import STOP_STAND_S, STOP_WALKS_S, champion, checker
 from gaitgen.results import read_result
 from gaitgen.sim.evaluate import Evaluator
+from gaitgen.sim.in_worlds import simulate
 from gaitgen.sim.state import Start, initial_states
 from gaitgen.sim.trials import passed, summary, trial_worlds
-from gaitgen.sim.worlds import World, simulate
+from gaitgen.sim.worlds import World
 
 DATA = Path(__file__).parent / "data"
 KNIFE = DATA / "knife-edge-frontal.json"

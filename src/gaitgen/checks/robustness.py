@@ -17,7 +17,7 @@ target. The cases:
   (`sim.trials`): a walk that falls here is a knife edge, whatever else it survives.
 
 The pushes and delays share the nominal model and run as one batch per push phase; the other
-cases need a model each and run as batches of models of one structure (`sim.worlds.simulate`).
+cases need a model each and run as batches of models of one structure (`sim.in_worlds.simulate`).
 """
 
 from __future__ import annotations
@@ -29,8 +29,9 @@ import numpy as np
 
 from gaitgen.plotting import pyplot, save_png
 from gaitgen.results import Result
+from gaitgen.sim.in_worlds import simulate
 from gaitgen.sim.trials import trial_worlds
-from gaitgen.sim.worlds import BumpField, Push, World, simulate
+from gaitgen.sim.worlds import BumpField, Push, World
 from gaitgen.storage import write_table
 
 PUSH_NS = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0)

@@ -1,9 +1,9 @@
 """The robots of an environment, one control tick at a time, each in its own world.
 
 A row is one robot. Each tick the live rows take one servo command each and run the robot's
-physics steps a tick (two at the Nao's 10 ms): one `mujoco.rollout` call for all of them (one
-call per model structure: a world with bumps has more geoms than the flat floor), split over
-threads with one MjData each, the caller one of them (`sim.threads.RolloutThreads`): the numbers
+physics steps a tick (two at the Nao's 10 ms): one `mujoco.rollout` call for all of them (split
+over threads, the caller one of them, each a call per model structure in its share: a world with
+bumps has more geoms than the flat floor; `sim.threads.RolloutThreads`): the numbers
 of the batched closed loop (`sim.closed_loop`), which splits its ticks the same way. A single
 robot is stepped in Python instead (`sim.runner.step_row`): the same numbers without a thread
 hand-over.
@@ -13,7 +13,7 @@ only) keeps the warm start longer: every 200 steps is the open-loop engine's 1 s
 open-loop result walks here exactly its replay.
 
 A world's push and control delay act per row, on the row's own tick (rows restart at different
-times), as `sim.worlds.WorldPhysics` applies them to a batch that started together.
+times), as `sim.in_worlds.WorldPhysics` applies them to a batch that started together.
 """
 
 from __future__ import annotations
@@ -67,7 +67,6 @@ class TickPhysics:
         self._at_rest: dict[int, np.ndarray] = {}  # a model's readings at the stand keyframe
         self._datas: dict[int, mujoco.MjData] = {}  # Python stepping / readings at rest: one a row (a model)
         self._pool = None if self.python else RolloutThreads(threads)
-        self._thread_datas: dict[int, list[mujoco.MjData]] = {}
         self.threads = threads
 
     def close(self) -> None:
@@ -144,21 +143,15 @@ class TickPhysics:
 
     def _rollout(self, rows: np.ndarray, state: np.ndarray, control: np.ndarray, states: np.ndarray,
                  sensordata: np.ndarray) -> None:
-        """One rollout call per model structure (a list of models must agree in their sizes)."""
+        """One rollout call a tick, the rows of each model structure next to each other (a list of
+        models must agree in their sizes: `RolloutThreads` makes a call per structure in a share)."""
         ngeom = self._ngeom[rows]
-        one = ngeom[0] if (ngeom == ngeom[0]).all() else None  # the common case: one structure, one call
-        for structure in (one,) if one is not None else np.unique(ngeom):
-            index = None if one is not None else np.flatnonzero(ngeom == structure)
-            picked = rows if index is None else rows[index]
-            models = [self.models[r] for r in picked]  # a list, one a row (skip_checks wants it so)
-            datas = self._thread_datas.get(int(structure))
-            if datas is None:
-                datas = self._thread_datas[int(structure)] = [mujoco.MjData(models[0]) for _ in range(self.threads)]
-            if index is None:  # `state` and `control` are this tick's own contiguous arrays
-                self._pool.rollout(models, datas, state, control, self.substeps, states, sensordata)
-                continue
-            out_states = np.empty((index.size, *states.shape[1:]))
-            out_sensors = np.empty((index.size, *sensordata.shape[1:]))
-            self._pool.rollout(models, datas, np.ascontiguousarray(state[index]),
-                               np.ascontiguousarray(control[index]), self.substeps, out_states, out_sensors)
-            states[index], sensordata[index] = out_states, out_sensors
+        if (ngeom == ngeom[0]).all():  # the common case: one structure, this tick's own arrays, no copies
+            self._pool.rollout([self.models[r] for r in rows], state, control, self.substeps, states, sensordata,
+                               int(ngeom[0]))
+            return
+        order = np.argsort(ngeom, kind="stable")
+        out_states, out_sensors = np.empty_like(states), np.empty_like(sensordata)
+        self._pool.rollout([self.models[r] for r in rows[order]], np.ascontiguousarray(state[order]),
+                           np.ascontiguousarray(control[order]), self.substeps, out_states, out_sensors, ngeom[order])
+        states[order], sensordata[order] = out_states, out_sensors

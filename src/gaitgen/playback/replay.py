@@ -11,11 +11,11 @@ from gaitgen.results import Result
 from gaitgen.sensing.posture import heading
 from gaitgen.sim.engine import closed_loop
 from gaitgen.sim.evaluate import Evaluator
+from gaitgen.sim.in_worlds import simulate
 from gaitgen.sim.render import frame_stride
 from gaitgen.sim.task import Metrics
 from gaitgen.sim.trajectories import Trajectories
 from gaitgen.sim.trials import summary, trial_worlds
-from gaitgen.sim.worlds import simulate
 from gaitgen.storage import atomic_write
 
 

@@ -21,10 +21,11 @@ from gaitgen.control.timeline import EpisodeConfig
 from gaitgen.gaits import Gait, Genome
 from gaitgen.robots import RobotModel
 from gaitgen.sim.engine import Engine, closed_loop
+from gaitgen.sim.in_worlds import simulate
 from gaitgen.sim.task import Metrics, Task
 from gaitgen.sim.trajectories import Trajectories
 from gaitgen.sim.trials import SIGMA_RAD, trial_worlds
-from gaitgen.sim.worlds import Ranges, World, draw, simulate
+from gaitgen.sim.worlds import Ranges, World, draw
 
 KEPT = 8  # candidates whose commands an evaluator keeps (a champion's checks reuse them)
 

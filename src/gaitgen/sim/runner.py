@@ -110,7 +110,8 @@ class RolloutPhysics:
     closed loop; `per_thread`: a closed loop's one-tick chunks, run on the calling thread (it waits
     for them anyway: no hand-over to the background thread) and split between it and helper
     threads, one share of the rows a thread (`threads.RolloutThreads`): too short to share out in
-    rollout's default small tasks (docs/results.md, "Throughput", says what each step gained);
+    rollout's default small tasks (docs/results.md, "Throughput", says what each step gained), and
+    rows of several model structures in one batch (`structure_for`);
     `keep_warm`: step each row in Python on an MjData of its own that lives from chunk to chunk, so
     the solver's warm start carries over as in a plain MuJoCo loop (rollout starts every call
     cold): the check that a walk does not depend on where the chunks fall. Subclasses may give
@@ -124,7 +125,7 @@ class RolloutPhysics:
             raise ValueError(f"workers must be >= 1, got {workers}")
         self.model, self.workers, self.sensors, self.per_thread = model, workers, sensors, per_thread
         self.keep_warm, self._kept = keep_warm, {}
-        self._datas = [mujoco.MjData(model) for _ in range(workers)]
+        self._datas = [] if per_thread else [mujoco.MjData(model) for _ in range(workers)]  # RolloutThreads has its own
         self._pool = RolloutThreads(workers) if per_thread else rollout.Rollout(nthread=workers)
         # open-loop chunks run in the background; a closed loop's ticks on the caller (`start`)
         self._thread = None if per_thread else ThreadPoolExecutor(max_workers=1, thread_name_prefix="physics")
@@ -144,6 +145,10 @@ class RolloutPhysics:
         """The model of these rows: one for all (or, in a subclass, a list of one a row)."""
         return self.model
 
+    def structure_for(self, rows: np.ndarray) -> int | np.ndarray:
+        """These rows' model structures for `RolloutThreads` (an int: one for all; in a subclass, one a row)."""
+        return 0
+
     def _run(self, rows: np.ndarray, state: np.ndarray, control: np.ndarray) -> np.ndarray:
         rows_n, nstep = state.shape[0], control.shape[1]
         model = self.model_for(rows)
@@ -152,8 +157,8 @@ class RolloutPhysics:
         if self.keep_warm:
             self._step_kept(rows, model, state, control, states, sensordata)
         elif self.per_thread:
-            self._pool.rollout(model if isinstance(model, list) else [model] * rows_n, self._datas,
-                               np.ascontiguousarray(state), np.ascontiguousarray(control), nstep, states, sensordata)
+            self._pool.rollout(model if isinstance(model, list) else [model] * rows_n, np.ascontiguousarray(state),
+                               np.ascontiguousarray(control), nstep, states, sensordata, self.structure_for(rows))
         else:
             self._pool.rollout(model if isinstance(model, list) else [model] * rows_n, self._datas,
                                np.ascontiguousarray(state), np.ascontiguousarray(control), nstep=nstep,

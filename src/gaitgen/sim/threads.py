@@ -12,6 +12,10 @@ Each row's rollout starts from its own state, cold, whichever thread runs it: th
 one call on MuJoCo's pool (a test). So the shares can follow the threads' measured speeds: a helper
 starts tens of microseconds after the caller and often runs slower (it slept through the Python
 gap), and equal shares often left the caller waiting for it (`balanced_shares`).
+Rows may live in models of different structures (a world with bumps has more geoms than the flat
+floor), one batch for all of them: a thread's share makes one rollout call per structure in it, on
+an MjData of that structure (one a thread and structure, made on first use), so the closed loop's
+Python runs once a tick for every world, not once a structure.
 """
 
 from __future__ import annotations
@@ -41,7 +45,7 @@ def balanced_shares(rows: int, per_row: np.ndarray, delay: np.ndarray) -> np.nda
 
 
 class RolloutThreads:
-    """`rollout(models, datas, ...)` on `threads` threads (one MjData each), the caller one of them."""
+    """`rollout(models, ...)` on `threads` threads (an MjData each a model structure), the caller one of them."""
 
     def __init__(self, threads: int) -> None:
         if threads < 1:
@@ -52,6 +56,7 @@ class RolloutThreads:
         self._delay = [0.0] * threads
         self._began, self._ended = [0.0] * threads, [0.0] * threads
         self._cut: dict[int, list[tuple[int, slice]]] = {}  # a batch size's shares, made anew every REBALANCE calls
+        self._datas: dict[tuple[int, int], mujoco.MjData] = {}  # (thread, structure): its MjData
         self._calls = 0
         # a helper a share after the first: a job queue in, its outcome out (lighter than a Future a call)
         self._inboxes = [queue.SimpleQueue() for _ in range(threads - 1)]
@@ -82,15 +87,17 @@ class RolloutThreads:
         if self._calls % REBALANCE == 0:
             self._cut.clear()
 
-    def rollout(self, models: list[mujoco.MjModel], datas: list[mujoco.MjData], state: np.ndarray,
-                control: np.ndarray, nstep: int, states: np.ndarray, sensordata: np.ndarray) -> None:
+    def rollout(self, models: list[mujoco.MjModel], state: np.ndarray, control: np.ndarray, nstep: int,
+                states: np.ndarray, sensordata: np.ndarray, structure: int | np.ndarray = 0) -> None:
         """Rows of `state` (rows, nstate) under `control` (rows, nstep, nu) for `nstep` steps into
-        `states` (rows, nstep, nstate) and `sensordata` (rows, nstep, nsensordata), all C-contiguous."""
+        `states` (rows, nstep, nstate) and `sensordata` (rows, nstep, nsensordata), all C-contiguous.
+        `structure`: a key of the rows' model structure (an int: one for all), or each row's (rows,),
+        the rows of each structure next to each other (else a share makes a call per run of them)."""
         if self._rollouts is None:
             raise RuntimeError("rollout threads closed")
         start = time.perf_counter()
         shares = self._shares(len(models))
-        arrays = (models, datas, state, control, nstep, states, sensordata)
+        arrays = (models, state, control, nstep, states, sensordata, structure)
         for k, rows in shares:
             if k:
                 self._inboxes[k - 1].put((k, rows, arrays))
@@ -116,10 +123,14 @@ class RolloutThreads:
             else:
                 outbox.put(None)
 
-    def _share(self, k: int, rows: slice, models, datas, state, control, nstep, states, sensordata) -> None:
+    def _share(self, k: int, rows: slice, models, state, control, nstep, states, sensordata, structure) -> None:
         self._began[k] = time.perf_counter()
-        self._rollouts[k].rollout(models[rows], [datas[k]], state[rows], control[rows], nstep=nstep,
-                                  skip_checks=True, state=states[rows], sensordata=sensordata[rows])
+        for part, key in _runs(rows, structure):
+            data = self._datas.get((k, key))
+            if data is None:  # each thread its own keys: no two threads write one entry
+                data = self._datas[(k, key)] = mujoco.MjData(models[part.start])
+            self._rollouts[k].rollout(models[part], [data], state[part], control[part], nstep=nstep,
+                                      skip_checks=True, state=states[part], sensordata=sensordata[part])
         self._ended[k] = time.perf_counter()
 
     def close(self) -> None:
@@ -132,3 +143,12 @@ class RolloutThreads:
         for pool in self._rollouts:
             pool.close()
         self._rollouts = None
+
+
+def _runs(rows: slice, structure: int | np.ndarray) -> list[tuple[slice, int]]:
+    """A share's rows as runs of one model structure each, with its key."""
+    if isinstance(structure, (int, np.integer)):
+        return [(rows, int(structure))]
+    keys = structure[rows]
+    cuts = [0, *(np.flatnonzero(keys[1:] != keys[:-1]) + 1).tolist(), len(keys)]
+    return [(slice(rows.start + a, rows.start + b), int(keys[a])) for a, b in zip(cuts, cuts[1:])]
