@@ -101,6 +101,20 @@ def test_a_closed_loop_gait_runs_in_worlds_and_its_nominal_one_is_the_closed_loo
         alone = simulate(robot, [world], config, task, controllers=make, workers=1)
         assert np.array_equal(together.torso[row], alone.torso[0], equal_nan=True)
         assert together.fall_step[row] == alone.fall_step[0]
+    # worlds of three model structures (no bumps, one box, a field), interleaved, each row its own
+    # candidate: one batch, every row as it runs alone
+    def candidates(rows: np.ndarray):
+        genes = 0.4 + 0.05 * rows[:, None] * np.ones((1, genome.size))
+        return gait_controller(robot, gait, genome, genes, config)
+
+    field = BumpField(60, 0.012, seed=5)
+    interleaved = [World(bumps=field), World(), World(bumps=(Box(0.1, 0.05, 0.02, 0.02, 0.01),)),
+                   World(push=Push(0.4, 1.2, 1.0)), World(bumps=field, mass_scale=0.9)]
+    together = simulate(robot, interleaved, config, task, controllers=candidates, workers=2)
+    for row, world in enumerate(interleaved):
+        alone = simulate(robot, [world], config, task, controllers=lambda _, r=row: candidates(np.array([r])), workers=1)
+        assert np.array_equal(together.torso[row], alone.torso[0], equal_nan=True), row
+        assert together.fall_step[row] == alone.fall_step[0]
 
 
 def test_friction_mass_and_gain_scales_change_the_model(robot) -> None:
