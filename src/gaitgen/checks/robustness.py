@@ -16,8 +16,9 @@ target. The cases:
   1e-4 rad, `START_DRAWS` draws each, the last of each keeping the solver's warm start
   (`sim.trials`): a walk that falls here is a knife edge, whatever else it survives.
 
-The pushes and delays share the nominal model and run as one batch per push phase; the other
-cases need a model each and run as batches of models of one structure (`sim.in_worlds.simulate`).
+The pushes and delays share the nominal model; the other cases need a model each. In open loop
+they run as one batch per model structure and push tick, a closed loop's all as one batch
+(`sim.in_worlds.simulate`).
 """
 
 from __future__ import annotations
