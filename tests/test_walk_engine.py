@@ -185,6 +185,19 @@ def test_the_settle_benchmark_gait_is_the_walk_gait_scoring_from_half_a_second()
     assert load_gait(str(ROOT / "benchmarks" / "walk-settle.toml")).command.score_after_s == 0.5
 
 
+@pytest.mark.parametrize(("name", "header", "pushes", "bumps"), [("walk-worlds", 3, (0.0, 2.0), (0.0, 0.015)),
+                                                                ("walk-worlds-hard", 2, (1.0, 3.0), (0.005, 0.02))])
+def test_the_worlds_benchmark_gaits_are_the_walk_gait_in_two_worlds(name, header, pushes, bumps) -> None:
+    """benchmarks/walk-worlds*.toml (docs/results.md): the walk gait as shipped, then a [worlds] table."""
+    variant = (ROOT / "benchmarks" / f"{name}.toml").read_text().splitlines()[header:]
+    shipped = (ROOT / "src" / "gaitgen" / "gaits" / "walk.toml").read_text().splitlines()
+    assert variant[: len(shipped)] == shipped and "[worlds]" in variant[len(shipped):]
+    gait = load_gait(str(ROOT / "benchmarks" / f"{name}.toml"))
+    assert gait.worlds == 2 and gait.worlds_worst == 0
+    ranges = dict(gait.world_ranges)
+    assert tuple(ranges["push_Ns"]) == pushes and tuple(ranges["bump_height_m"]) == bumps
+
+
 def test_validation_schedules_are_prefixes_of_each_other() -> None:
     """Every validation, champion check and replay sees one schedule, whatever the episode's length."""
     short, long = BOX.validation(30.0), BOX.validation(120.0)
