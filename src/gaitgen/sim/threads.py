@@ -92,7 +92,8 @@ class RolloutThreads:
         """Rows of `state` (rows, nstate) under `control` (rows, nstep, nu) for `nstep` steps into
         `states` (rows, nstep, nstate) and `sensordata` (rows, nstep, nsensordata), all C-contiguous.
         `structure`: a key of the rows' model structure (an int: one for all), or each row's (rows,),
-        the rows of each structure next to each other (else a share makes a call per run of them)."""
+        the rows of each structure next to each other (else a share makes a call per run of them);
+        models under one key must agree in their sizes (they share a thread's MjData)."""
         if self._rollouts is None:
             raise RuntimeError("rollout threads closed")
         start = time.perf_counter()
