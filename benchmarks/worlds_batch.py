@@ -26,9 +26,11 @@ from gaitgen.gaits import load_gait
 from gaitgen.results import read_result
 from gaitgen.sim.evaluate import Evaluator, gait_worlds
 from gaitgen.sim.in_worlds import simulate
+from gaitgen.sim.threads import structure as structure_of
 
 HERE = Path(__file__).parent
-GAITS = {"frontal-robust": ("frontal-robust", "frontal-robust", 10.0), "walk-worlds": ("walk", str(HERE / "walk-worlds.toml"), 16.0)}
+GAITS = {"frontal-robust": ("frontal-robust", "frontal-robust", 10.0),  # (result, gait file, episode s)
+         "walk-worlds": ("walk", str(HERE / "walk-worlds.toml"), 16.0)}
 
 
 def measure(name: str, population: int, rounds: int) -> dict:
@@ -42,12 +44,13 @@ def measure(name: str, population: int, rounds: int) -> dict:
         config = dataclasses.replace(config, commands=gait.command.schedule(config.settle_s + episode_s,
                                                                             np.random.default_rng([0, 1])))
     worlds = gait_worlds(gait, episode_s, gait.worlds, [0, 1])
-    genes = np.clip(np.asarray(result.genes) + np.random.default_rng(0).normal(0.0, 0.02, (population, len(result.genes))),
-                    0.0, 1.0)
+    noise = np.random.default_rng(0).normal(0.0, 0.02, (population, len(result.genes)))
+    genes = np.clip(np.asarray(result.genes) + noise, 0.0, 1.0)
     k = len(worlds)
     rows_worlds = [world for _ in range(population) for world in worlds]
     candidate = np.repeat(np.arange(population), k)
-    structure = np.array([world.model(robot, sensors=True).ngeom for world in worlds])[np.arange(population * k) % k]
+    per_world = np.array([structure_of(world.model(robot, sensors=True)) for world in worlds])
+    structure = per_world[np.arange(population * k) % k]  # row i: candidate i // k in world i % k
 
     def together():
         return simulate(robot, rows_worlds, config, evaluator.task, workers=2,
@@ -58,8 +61,11 @@ def measure(name: str, population: int, rounds: int) -> dict:
         steps = 0
         for key in np.unique(structure):
             rows = np.flatnonzero(structure == key)
+            def controllers(sub, rows=rows):
+                return evaluator.controller(genes[candidate[rows[sub]]], config)
+
             part = simulate(robot, [rows_worlds[r] for r in rows], config, evaluator.task, workers=2,
-                            controllers=lambda sub, rows=rows: evaluator.controller(genes[candidate[rows[sub]]], config))
+                            controllers=controllers)
             torso[rows], steps = part.torso, steps + part.steps_simulated
         return torso, steps
 

@@ -24,7 +24,7 @@ import numpy as np
 from gaitgen.robots import RobotModel
 from gaitgen.sensing.state import FULL
 from gaitgen.sim.runner import step_row
-from gaitgen.sim.threads import RolloutThreads
+from gaitgen.sim.threads import RolloutThreads, structure
 from gaitgen.sim.worlds import World
 
 # what the batch model computes: the sole touch sensors (as the closed loop's `touch_model`) and
@@ -63,7 +63,7 @@ class TickPhysics:
         self._kick = np.zeros((rows, 3))
         self._delay = np.zeros(rows, dtype=int)
         self._fifo = np.tile(robot.stand_ctrl, (rows, 1, 1))  # (rows, delay + 1, nu): the commands in flight
-        self._ngeom = np.full(rows, robot.model.ngeom)  # each row's model structure
+        self._structure = np.full(rows, structure(robot.model))  # each row's model structure
         self._at_rest: dict[int, np.ndarray] = {}  # a model's readings at the stand keyframe
         self._datas: dict[int, mujoco.MjData] = {}  # Python stepping / readings at rest: one a row (a model)
         self._pool = None if self.python else RolloutThreads(threads)
@@ -80,7 +80,7 @@ class TickPhysics:
         on the torso, and a control delay); its sensor readings there (`mj_forward`, the servos
         holding the stand pose; kept a model for the stand `keyframe`)."""
         self.models[row] = model
-        self._ngeom[row] = model.ngeom
+        self._structure[row] = structure(model)
         self.state[row] = state
         self._push_tick[row], self._kick[row], self._delay[row] = push_tick, kick, delay_ticks
         if delay_ticks + 1 > self._fifo.shape[1]:
@@ -145,13 +145,13 @@ class TickPhysics:
                  sensordata: np.ndarray) -> None:
         """One rollout call a tick, the rows of each model structure next to each other (a list of
         models must agree in their sizes: `RolloutThreads` makes a call per structure in a share)."""
-        ngeom = self._ngeom[rows]
-        if (ngeom == ngeom[0]).all():  # the common case: one structure, this tick's own arrays, no copies
+        keys = self._structure[rows]
+        if (keys == keys[0]).all():  # the common case: one structure, this tick's own arrays, no copies
             self._pool.rollout([self.models[r] for r in rows], state, control, self.substeps, states, sensordata,
-                               int(ngeom[0]))
+                               int(keys[0]))
             return
-        order = np.argsort(ngeom, kind="stable")
+        order = np.argsort(keys, kind="stable")
         out_states, out_sensors = np.empty_like(states), np.empty_like(sensordata)
         self._pool.rollout([self.models[r] for r in rows[order]], np.ascontiguousarray(state[order]),
-                           np.ascontiguousarray(control[order]), self.substeps, out_states, out_sensors, ngeom[order])
+                           np.ascontiguousarray(control[order]), self.substeps, out_states, out_sensors, keys[order])
         states[order], sensordata[order] = out_states, out_sensors

@@ -26,6 +26,7 @@ from gaitgen.sim.engine import new_trajectories
 from gaitgen.sim.runner import OpenLoop, RolloutPhysics, run_chunks
 from gaitgen.sim.state import initial_states
 from gaitgen.sim.task import Task
+from gaitgen.sim.threads import structure
 from gaitgen.sim.trajectories import Recorder, Trajectories
 from gaitgen.sim.worlds import World, push_step
 
@@ -40,10 +41,10 @@ class WorldPhysics(RolloutPhysics):
         # a closed loop (it reads the touch sensors) runs its one-tick chunks as `engine.closed_loop` does
         super().__init__(models[0], workers, sensors=touch, per_thread=touch, keep_warm=keep_warm)
         self.models, self._single = models, all(m is models[0] for m in models)
-        self._structure = np.array([m.ngeom for m in models])
-        if not (touch or (self._structure == self._structure[0]).all()):
-            raise ValueError("an open loop's rows run in one rollout call: give them one model structure")
+        self._structure = np.array([structure(m) for m in models])
         self._mixed = not (self._structure == self._structure[0]).all()
+        if self._mixed and not touch:
+            raise ValueError("an open loop's rows run in one rollout call: give them one model structure")
         self.push_steps, self._kick = push_steps, np.zeros((len(worlds), 3))
         for row, (world, model) in enumerate(zip(worlds, models)):
             if world.push is not None:
@@ -94,11 +95,11 @@ def simulate(robot: RobotModel, worlds: Sequence[World], config: EpisodeConfig, 
     for row, world in enumerate(worlds):
         if (key := world.physical()) not in models:
             models[key] = world.model(robot, sensors=loop is not None)
-        group = (models[key].ngeom, int(steps[row])) if loop is None else (0, 0)
+        group = (structure(models[key]), int(steps[row])) if loop is None else (0, 0)
         groups.setdefault((*group, world.warm_start), []).append(row)
     if loop is not None:
         for rows in groups.values():
-            rows.sort(key=lambda r: models[worlds[r].physical()].ngeom)  # stable: in order within a structure
+            rows.sort(key=lambda r: structure(models[worlds[r].physical()]))  # stable: in order within a structure
     whole = new_trajectories(robot, len(worlds), config, keep_qpos)
     for (_, step, warm), rows in groups.items():
         part = new_trajectories(robot, len(rows), config, keep_qpos)

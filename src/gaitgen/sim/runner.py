@@ -152,27 +152,27 @@ class RolloutPhysics:
     def _run(self, rows: np.ndarray, state: np.ndarray, control: np.ndarray) -> np.ndarray:
         rows_n, nstep = state.shape[0], control.shape[1]
         model = self.model_for(rows)
+        models = model if isinstance(model, list) else [model] * rows_n
         states = np.empty((rows_n, nstep, state.shape[1]))
         sensordata = np.empty((rows_n, nstep, self.model.nsensordata))
         if self.keep_warm:
-            self._step_kept(rows, model, state, control, states, sensordata)
+            self._step_kept(rows, models, state, control, states, sensordata)
         elif self.per_thread:
-            self._pool.rollout(model if isinstance(model, list) else [model] * rows_n, np.ascontiguousarray(state),
-                               np.ascontiguousarray(control), nstep, states, sensordata, self.structure_for(rows))
+            self._pool.rollout(models, np.ascontiguousarray(state), np.ascontiguousarray(control), nstep, states,
+                               sensordata, self.structure_for(rows))
         else:
-            self._pool.rollout(model if isinstance(model, list) else [model] * rows_n, self._datas,
-                               np.ascontiguousarray(state), np.ascontiguousarray(control), nstep=nstep,
-                               state=states, sensordata=sensordata, skip_checks=True)
+            self._pool.rollout(models, self._datas, np.ascontiguousarray(state), np.ascontiguousarray(control),
+                               nstep=nstep, state=states, sensordata=sensordata, skip_checks=True)
         if self.sensors:
             self.rows, self.sensordata = rows, sensordata[:, -1]
         return states
 
-    def _step_kept(self, rows: np.ndarray, model, state: np.ndarray, control: np.ndarray, states: np.ndarray,
-                   sensordata: np.ndarray) -> None:
+    def _step_kept(self, rows: np.ndarray, models: list[mujoco.MjModel], state: np.ndarray, control: np.ndarray,
+                   states: np.ndarray, sensordata: np.ndarray) -> None:
         """`keep_warm`'s chunk: each row's own MjData set to the chunk's first state (which a push may
         have changed) and stepped, its warm start left as the last step put it."""
         for k, row in enumerate(rows):
-            row_model = model[k] if isinstance(model, list) else model
+            row_model = models[k]
             data = self._kept.setdefault(int(row), mujoco.MjData(row_model))
             mujoco.mj_setState(row_model, data, state[k], FULL)
             step_row(row_model, data, control[k], states[k], sensordata[k])

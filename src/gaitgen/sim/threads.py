@@ -44,6 +44,12 @@ def balanced_shares(rows: int, per_row: np.ndarray, delay: np.ndarray) -> np.nda
     return counts
 
 
+def structure(model: mujoco.MjModel) -> int:
+    """The key `RolloutThreads` tells a model's structure by: its geom count (a world's bump field
+    adds geoms; nothing else there changes a model's sizes)."""
+    return model.ngeom
+
+
 class RolloutThreads:
     """`rollout(models, ...)` on `threads` threads (an MjData each a model structure), the caller one of them."""
 
