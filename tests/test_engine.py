@@ -19,7 +19,7 @@ from gaitgen.sim.evaluate import Evaluator
 from gaitgen.sim.runner import RolloutPhysics
 from gaitgen.sim.state import initial_states
 from gaitgen.sim.task import FAILED_FITNESS, Task
-from gaitgen.sim.threads import REBALANCE, RolloutThreads, balanced_shares
+from gaitgen.sim.threads import REBALANCE, RolloutThreads, balanced_shares, structure
 from gaitgen.sim.trajectories import Trajectories
 from gaitgen.sim.worlds import BumpField, World
 
@@ -191,7 +191,7 @@ def test_a_split_rollout_runs_rows_of_several_model_structures_in_one_call(robot
     MuJoCo's pool on its own structure, whether the structures come in runs or interleaved."""
     flat = World().model(robot, sensors=True)
     bumpy = World(bumps=BumpField(60, 0.01, seed=3)).model(robot, sensors=True)
-    assert bumpy.ngeom > flat.ngeom
+    assert structure(bumpy) != structure(flat) and bumpy.ngeom > flat.ngeom
     rows = 6
     state = initial_states(robot, rows)
     state[:, 1 + flat.nq : 4 + flat.nq] += np.linspace(-0.3, 0.3, rows)[:, None]
@@ -205,7 +205,7 @@ def test_a_split_rollout_runs_rows_of_several_model_structures_in_one_call(robot
         split = RolloutThreads(threads)
         try:
             for _ in range(REBALANCE + 1):
-                split.rollout(models, state, control, 3, states, sensors, np.array([m.ngeom for m in models]))
+                split.rollout(models, state, control, 3, states, sensors, np.array([structure(m) for m in models]))
                 assert np.array_equal(states, expected)
         finally:
             split.close()
