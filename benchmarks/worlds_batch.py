@@ -93,11 +93,15 @@ def measure(name: str, population: int, rounds: int) -> dict:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--gait", choices=sorted(GAITS), action="append")
-    parser.add_argument("--population", type=int, default=24)
-    parser.add_argument("--rounds", type=int, default=5)
-    parser.add_argument("--json", action="store_true")
+    parser.add_argument("--gait", choices=sorted(GAITS), action="append",
+                        help="this gait only (repeatable; default both)")
+    parser.add_argument("--population", type=int, default=24, help="candidates a generation (default 24)")
+    parser.add_argument("--rounds", type=int, default=5, help="alternating rounds, a median over them (default 5)")
+    parser.add_argument("--json", action="store_true", help="one JSON line")
     args = parser.parse_args()
+    for name in ("population", "rounds"):
+        if getattr(args, name) < 1:
+            parser.error(f"--{name} must be >= 1, got {getattr(args, name)}")
     rows = [measure(name, args.population, args.rounds) for name in args.gait or sorted(GAITS)]
     out = {"machine": f"{platform.processor() or platform.machine()}, {platform.python_version()}", "runs": rows}
     print(json.dumps(out, indent=None if args.json else 2))
