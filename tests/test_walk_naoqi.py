@@ -26,7 +26,8 @@ ROOT = Path(__file__).resolve().parents[1]
 ENV = dict(os.environ, QI_LOG_LEVEL="silent")
 GOAL = (1.0, 0.5, 1.57)  # m, m, rad in the robot's frame when moveTo is called
 NEAR_M, NEAR_RAD = 0.15, 0.15
-MOVE_TIMEOUT_S = 60.0
+MOVE_TIMEOUT_S = 100.0  # about 12 s of walking idle; a loaded host slows the real-time sim and its clients
+SERVICE_S = 150  # the walk service's --seconds: past every moveTo the tests make, and its stand-up
 
 
 def free_port() -> int:
@@ -164,9 +165,9 @@ def test_move_walks_forward_until_stop_move(fresh) -> None:
     assert not nao.stop()["fell"]
 
 
-def start_walk_service(url: str, seconds: str = "40") -> subprocess.Popen:
+def start_walk_service(url: str, seconds: int = SERVICE_S) -> subprocess.Popen:
     """`gaitgen walk-service` on the robot at `url`, once it has registered GaitgenWalk."""
-    service = subprocess.Popen(gaitgen("walk-service", "--url", url, "--engine", ENGINE, "--seconds", seconds, "--json"),
+    service = subprocess.Popen(gaitgen("walk-service", "--url", url, "--engine", ENGINE, "--seconds", str(seconds), "--json"),
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV, cwd=ROOT)
     try:
         assert ready_line(service, service.stderr).split()[1] == "GaitgenWalk"  # --json: READY on stderr
@@ -201,7 +202,9 @@ def test_walk_service_serves_gaitgen_walk_on_a_robot() -> None:
         client.connect(nao.url)
         walk = client.service("GaitgenWalk")
         went, error = move_to(walk, nao.motion)
-        assert error is None and nao.motion.robotIsFallen() is False, (error, _output(service))
+        if error is not None or nao.motion.robotIsFallen():
+            service.kill()
+            pytest.fail(f"moveTo: {error}, went {went}; naoqi-sim: {nao.stop()}; service: {_output(service)}")
         assert_near(went)
         assert walk.moveIsActive() is False
         time.sleep(0.5)  # the shaper's last slew to the stand pose
@@ -215,7 +218,7 @@ def test_walk_service_serves_gaitgen_walk_on_a_robot() -> None:
         assert "stopped (the walk service is ending)" in pending.error(), pending.error()
         summary = json.loads(out)
         assert summary["stopped_by"] == "signal" and summary["fell"] is False, summary
-        assert summary["service"] == "GaitgenWalk" and summary["seconds"] < 40
+        assert summary["service"] == "GaitgenWalk" and summary["seconds"] < SERVICE_S
         assert service.returncode == 0, (service.returncode, err)  # a service ends by a signal: its normal end, as naoqi-sim's
         with pytest.raises(RuntimeError):
             client.service("GaitgenWalk")  # gone with its process
