@@ -154,6 +154,24 @@ def test_bumps_are_boxes_on_the_floor_that_the_robot_touches(robot) -> None:
         assert geom.contype == model.geom_contype[floor] and geom.conaffinity == model.geom_conaffinity[floor]
 
 
+def test_a_field_around_the_start_surrounds_it_at_the_strip_s_density() -> None:
+    """A walk engine's drawn field (`bump_field = "around"`): a disc of boxes on every side, clear at
+    the start, as dense as the strip; the strip's drawn worlds are as before (60 boxes ahead)."""
+    rng = np.random.default_rng(7)
+    around = draw(rng, Ranges(bump_height_m=(0.01, 0.02), bump_field="around"), 2)[1].bumps
+    strip = draw(np.random.default_rng(7), Ranges(bump_height_m=(0.01, 0.02)), 2)[1].bumps
+    assert around.shape == "around" and strip.shape == "strip" and strip.count == 60
+    assert around.count / around.area_m2 == pytest.approx(strip.count / strip.area_m2, rel=0.01)
+    boxes = around.boxes()
+    radius = np.hypot([b.x for b in boxes], [b.y for b in boxes])
+    bearing = np.arctan2([b.y for b in boxes], [b.x for b in boxes])
+    assert radius.min() >= around.start_m and radius.max() <= around.length_m
+    assert np.histogram(bearing, bins=4, range=(-np.pi, np.pi))[0].min() > around.count / 8  # all sides
+    assert all(b.x >= 0.2 for b in strip.boxes())
+    with pytest.raises(ValueError, match="one of strip, around"):
+        BumpField(10, 0.01, shape="ring")
+
+
 def test_robustness_json_has_the_suite_s_figures(tmp_path, capsys) -> None:
     out = tmp_path / "suite"
     assert main(["robustness", str(WALK), "--seconds", str(SECONDS), "--json", "--out", str(out)]) == 0

@@ -22,6 +22,7 @@ from gaitgen.errors import UsageError
 from gaitgen.gaits.command import AXES, CommandBox, command_at
 from gaitgen.gaits.file import load_gait
 from gaitgen.results import read_result
+from gaitgen.sim.evaluate import world_ranges
 
 ENGINE = "walk"  # the walk-engine result every test drives (a shipped name or a path)
 
@@ -185,9 +186,11 @@ def test_the_settle_benchmark_gait_is_the_walk_gait_scoring_from_half_a_second()
     assert load_gait(str(ROOT / "benchmarks" / "walk-settle.toml")).command.score_after_s == 0.5
 
 
-@pytest.mark.parametrize(("name", "header", "pushes", "bumps"), [("walk-worlds", 3, (0.0, 2.0), (0.0, 0.015)),
-                                                                ("walk-worlds-hard", 2, (1.0, 3.0), (0.005, 0.02))])
-def test_the_worlds_benchmark_gaits_are_the_walk_gait_in_two_worlds(name, header, pushes, bumps) -> None:
+@pytest.mark.parametrize(("name", "header", "pushes", "bumps", "field"),
+                         [("walk-worlds", 3, (0.0, 2.0), (0.0, 0.015), "strip"),
+                          ("walk-worlds-hard", 2, (1.0, 3.0), (0.005, 0.02), "strip"),
+                          ("walk-worlds-around", 2, (1.0, 3.0), (0.005, 0.02), "around")])
+def test_the_worlds_benchmark_gaits_are_the_walk_gait_in_two_worlds(name, header, pushes, bumps, field) -> None:
     """benchmarks/walk-worlds*.toml (docs/results.md): the walk gait as shipped, then a [worlds] table."""
     variant = (ROOT / "benchmarks" / f"{name}.toml").read_text().splitlines()[header:]
     shipped = (ROOT / "src" / "gaitgen" / "gaits" / "walk.toml").read_text().splitlines()
@@ -196,6 +199,7 @@ def test_the_worlds_benchmark_gaits_are_the_walk_gait_in_two_worlds(name, header
     assert gait.worlds == 2 and gait.worlds_worst == 0
     ranges = dict(gait.world_ranges)
     assert tuple(ranges["push_Ns"]) == pushes and tuple(ranges["bump_height_m"]) == bumps
+    assert world_ranges(gait, 16.0).bump_field == field
 
 
 def test_validation_schedules_are_prefixes_of_each_other() -> None:

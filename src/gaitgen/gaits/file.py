@@ -149,7 +149,9 @@ def _parse(data: dict[str, Any], source: str, where: str) -> Gait:
         worlds=int(worlds.get("count", 1)), worlds_worst=int(worlds.get("worst", 0)),
         world_ranges=tuple((key, _range(value, f"{where}worlds.{key}") if value[0] != value[1] else
                             (float(value[0]), float(value[1])))
-                           for key, value in worlds.items() if key not in ("count", "worst")),
+                           for key, value in worlds.items() if key not in ("count", "worst", "bump_field", "bump_count")),
+        bump_field=str(worlds.get("bump_field", "strip")),
+        bump_count=int(worlds["bump_count"]) if "bump_count" in worlds else None,
         contact=_contact(data.get("feedback", {}).get("contact"), where),
         command=parse_command(data.get("command"), side, where),
         reflexes=tuple(_reflex(rule, f"{where}feedback.reflex[{k}]")

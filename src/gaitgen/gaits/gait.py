@@ -59,6 +59,8 @@ class Gait:
     reflexes: tuple[Reflex, ...] = ()  # [[feedback.reflex]]: sensor -> command offsets
     worlds: int = 1  # [worlds] count: each candidate is scored in the nominal world and worlds - 1 drawn ones
     world_ranges: tuple[tuple[str, tuple[float, float]], ...] = ()  # [worlds] ranges other than the defaults
+    bump_field: str = "strip"  # [worlds] bump_field: the drawn bumps' field, a strip ahead or "around" the start
+    bump_count: int | None = None  # [worlds] bump_count: its boxes (None: as dense as the default strip's 60)
     worlds_worst: int = 0  # [worlds] worst: fitness is the mean of a candidate's this many worst worlds (0: all)
     unmirrored: tuple[str, ...] = ()  # side joints oscillated once, not mirrored (the Nao's one HipYawPitch motor)
     turn: float = 0.0  # [fitness] turn: +1 left, -1 right: scored on heading change, not on travel

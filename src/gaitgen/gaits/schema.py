@@ -12,6 +12,8 @@ from typing import Any
 
 from gaitgen.schemas import NAMES, NUMBER, PAIR, check_schema, table
 
+BUMP_FIELDS = ("strip", "around")  # [worlds] bump_field: a strip along the target, a disc around the start
+
 REFLEX_SIGNALS = ("AngleX", "AngleY", "GyroscopeX", "GyroscopeY", "GyroscopeZ")  # InertialSensor names
 SHARE = {"type": "number", "exclusiveMinimum": 0}  # of a distance (1: as much again)
 _JOINTPAIR = {"type": "array", "items": {"type": "string"}, "minItems": 2, "maxItems": 2}
@@ -58,6 +60,8 @@ SCHEMA = table(
             "servo_gain": {**PAIR, "items": {"type": "number", "exclusiveMinimum": 0}},
             "delay_ms": {**PAIR, "items": {"type": "number", "minimum": 0}},
             "bump_height_m": {**PAIR, "items": {"type": "number", "minimum": 0}},
+            "bump_field": {"enum": list(BUMP_FIELDS)},
+            "bump_count": {"type": "integer", "minimum": 1},
             "slope_deg": {**PAIR, "items": {"type": "number", "minimum": 0}},
             "push_Ns": {**PAIR, "items": {"type": "number", "minimum": 0}},
         }, ("count",)),

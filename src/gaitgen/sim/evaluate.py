@@ -36,6 +36,7 @@ def world_ranges(gait: Gait, episode_s: float) -> Ranges:
     table = dict(gait.world_ranges)
     fields = {key: table[key] for key in ("friction", "mass", "servo_gain", "bump_height_m", "slope_deg", "push_Ns")
               if key in table}
+    fields.update(bump_field=gait.bump_field, bump_count=gait.bump_count)
     if "delay_ms" in table:
         fields["delay_ticks"] = tuple(int(round(ms / 10.0)) for ms in table["delay_ms"])
     return Ranges(**fields, push_time_s=(min(1.0, episode_s / 2), max(episode_s - 1.0, episode_s / 2)))

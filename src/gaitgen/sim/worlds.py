@@ -5,7 +5,8 @@ slopes and pushes; each a `World` (data) that makes its own model.
 - **Mass** scales every link's mass and inertia; **servo gain** each position servo's kp.
 - **Delay**: the servos get each command `delay_ticks` control ticks late, the stand pose held
   before (a FIFO at the physics, so it works for open and closed loops alike).
-- **Bumps**: static boxes with the floor's friction and contact bits (`BumpField`: seeded, a strip).
+- **Bumps**: static boxes with the floor's friction and contact bits (`BumpField`: seeded, a strip ahead or
+  a disc around the start).
 - **Slope**: gravity tilted by the angle, the floor's plane kept: exact for a plane (a tilted
   floor's frame is this world); only what refers to the true vertical sees it: the torso angles a
   closed loop reads (from the floor's normal here, from gravity on a robot) and the fall rule.
@@ -28,6 +29,7 @@ import mujoco
 import numpy as np
 
 from gaitgen.control.timeline import EpisodeConfig
+from gaitgen.gaits.schema import BUMP_FIELDS
 from gaitgen.robots import RobotModel
 from gaitgen.robots.biped import FLOOR_CONTACT
 from gaitgen.sensing.state import touch_model
@@ -46,10 +48,16 @@ class Box:
     yaw: float = 0.0
 
 
+STRIP_DENSITY = 60 / (3.0 * 0.6)  # boxes per square metre of a drawn world's field: 60 on the default strip
+AROUND_RADIUS_M = 1.5  # a drawn field around the start: most of where 16 s of random commands go
+
+
 @dataclass(frozen=True)
 class BumpField:
-    """`count` random boxes in a strip `length_m` x `width_m` that starts `start_m` ahead of the
-    origin along `direction_rad`: sides 1-4 cm, heights uniform in [max/2, max], random yaw."""
+    """`count` random boxes, sides 1-4 cm, heights uniform in [max/2, max], random yaw. A `strip`
+    `length_m` x `width_m` that starts `start_m` ahead of the origin along `direction_rad` (a gait
+    that walks one way); or `around` the start, a disc of radius `length_m` clear within `start_m`
+    (a walk engine, commanded any way, meets bumps wherever it goes)."""
 
     count: int
     max_height_m: float
@@ -58,11 +66,27 @@ class BumpField:
     start_m: float = 0.2
     direction_rad: float = 0.0
     seed: int = 0
+    shape: str = "strip"
+
+    def __post_init__(self) -> None:
+        if self.shape not in BUMP_FIELDS:
+            raise ValueError(f"bump field shape {self.shape!r}: one of {', '.join(BUMP_FIELDS)}")
+
+    @property
+    def area_m2(self) -> float:
+        if self.shape == "around":
+            return float(np.pi * (self.length_m**2 - self.start_m**2))
+        return self.length_m * self.width_m
 
     def boxes(self) -> tuple[Box, ...]:
         rng, n = np.random.default_rng(self.seed), self.count
-        along = self.start_m + rng.uniform(0.0, self.length_m, n)
-        across = rng.uniform(-0.5 * self.width_m, 0.5 * self.width_m, n)
+        if self.shape == "around":  # uniform over the annulus' area
+            radius = np.sqrt(rng.uniform(self.start_m**2, self.length_m**2, n))
+            bearing = rng.uniform(0.0, 2 * np.pi, n)
+            along, across = radius * np.cos(bearing), radius * np.sin(bearing)
+        else:
+            along = self.start_m + rng.uniform(0.0, self.length_m, n)
+            across = rng.uniform(-0.5 * self.width_m, 0.5 * self.width_m, n)
         half = rng.uniform(0.005, 0.02, (n, 2))
         height = self.max_height_m * rng.uniform(0.5, 1.0, n)
         yaw = rng.uniform(0.0, np.pi, n)
@@ -152,7 +176,8 @@ class Ranges:
     servo_gain: tuple[float, float] = (0.7, 1.3)
     delay_ticks: tuple[int, int] = (0, 2)  # 0-20 ms at the Nao's 10 ms tick
     bump_height_m: tuple[float, float] = (0.0, 0.015)
-    bump_count: int = 60
+    bump_field: str = "strip"  # or "around" the start (AROUND_RADIUS_M)
+    bump_count: int | None = None  # None: STRIP_DENSITY over the field's area (60 on the strip)
     slope_deg: tuple[float, float] = (0.0, 3.0)
     push_Ns: tuple[float, float] = (0.0, 2.0)
     push_time_s: tuple[float, float] = (1.0, 9.0)  # after the settle: within the episode
@@ -160,7 +185,7 @@ class Ranges:
 
 def draw(rng: np.random.Generator, ranges: Ranges, k: int, direction_rad: float = 0.0) -> tuple[World, ...]:
     """The nominal world and k - 1 random ones, every number from `rng` in a fixed order (same
-    seed, same worlds). Bump fields lie along `direction_rad` (the gait's target)."""
+    seed, same worlds). Strips of bumps lie along `direction_rad` (the gait's target)."""
     worlds = [World()]
     for _ in range(k - 1):
         friction, mass, gain = (rng.uniform(*r) for r in (ranges.friction, ranges.mass, ranges.servo_gain))
@@ -169,9 +194,18 @@ def draw(rng: np.random.Generator, ranges: Ranges, k: int, direction_rad: float 
         slope, uphill = rng.uniform(*ranges.slope_deg), rng.uniform(0.0, 2 * np.pi)
         push = Push(float(rng.uniform(*ranges.push_time_s)), float(rng.uniform(*ranges.push_Ns)),
                     float(rng.uniform(0.0, 2 * np.pi)))
-        bumps = BumpField(ranges.bump_count, float(height), direction_rad=direction_rad, seed=seed) if height else ()
+        bumps = _field(ranges, float(height), direction_rad, seed) if height else ()
         worlds.append(World(float(friction), float(mass), float(gain), delay, bumps, float(slope), float(uphill), push))
     return tuple(worlds)
+
+
+def _field(ranges: Ranges, height: float, direction_rad: float, seed: int) -> BumpField:
+    """A drawn world's bump field: the strip along the target, or the disc around the start."""
+    field = BumpField(0, height, direction_rad=direction_rad, seed=seed, shape=ranges.bump_field)
+    if ranges.bump_field == "around":
+        field = dataclasses.replace(field, length_m=AROUND_RADIUS_M)
+    count = ranges.bump_count if ranges.bump_count is not None else int(round(STRIP_DENSITY * field.area_m2))
+    return dataclasses.replace(field, count=count)
 
 
 def push_step(robot: RobotModel, world: World, config: EpisodeConfig) -> int:
