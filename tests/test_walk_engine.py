@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from gaitgen.cpg.commanded import FEATURES, CommandedCPG
 from gaitgen.drive.velocity import engine_of
 from gaitgen.errors import UsageError
 from gaitgen.gaits.command import AXES, CommandBox, command_at
@@ -200,6 +201,43 @@ def test_the_worlds_benchmark_gaits_are_the_walk_gait_in_two_worlds(name, header
     ranges = dict(gait.world_ranges)
     assert tuple(ranges["push_Ns"]) == pushes and tuple(ranges["bump_height_m"]) == bumps
     assert world_ranges(gait, 16.0).bump_field == field
+
+
+def test_the_lift_benchmark_gait_is_the_hard_worlds_gait_with_a_lift_on_the_knee() -> None:
+    variant = (ROOT / "benchmarks" / "walk-lift.toml").read_text().splitlines()[2:]
+    hard = (ROOT / "benchmarks" / "walk-worlds-hard.toml").read_text().splitlines()[2:]
+    assert [v for v in variant if not v.startswith("left_knee.lift.")] == hard
+    gait = load_gait(str(ROOT / "benchmarks" / "walk-lift.toml"))
+    assert {(joint, part) for joint, part, _, _ in gait.command.terms if part == "lift"} == {("left_knee", "lift")}
+
+
+def test_a_lift_bends_the_knee_in_one_half_of_its_leg_s_step_and_its_followers_keep_the_foot_parallel() -> None:
+    """`lift` (a half wave of the leg's clock, following as offsets do): knee + L max(x, 0), hip and
+    ankle pitch - L/2 max(x, 0) on the leg whose clock is positive, nothing in the other half, and
+    no lift the same targets as a CPG without the term."""
+    joints = 3  # knee, hip pitch, ankle pitch of one leg; both follow the knee at -0.5
+    follows = np.zeros((joints, joints))
+    follows[1, 0] = follows[2, 0] = -0.5
+    rng = np.random.default_rng(3)
+    parts = [rng.uniform(-0.2, 0.2, (1, joints, len(FEATURES))) for _ in range(3)]
+    tau = np.zeros((1, len(FEATURES)))
+    tau[0, 0] = 0.06
+    lift = np.zeros((1, joints, len(FEATURES)))
+    lift[0, 0, 0] = 0.3  # the knee's base lift
+    leg = np.zeros(joints, dtype=int)
+    plain = CommandedCPG(tau, *parts, leg, leg == 1, follows)
+    lifted = CommandedCPG(tau, *parts, leg, leg == 1, follows, lift=lift)
+    unlifted = CommandedCPG(tau, *parts, leg, leg == 1, follows, lift=np.zeros_like(lift))
+    seen = []
+    for _ in range(60):
+        x = plain.state()[0][0, 0]
+        extra = lifted.targets()[0] - plain.targets()[0]
+        assert extra == pytest.approx(0.3 * max(x, 0.0) * np.array([1.0, -0.5, -0.5]), abs=1e-12)
+        assert np.array_equal(unlifted.targets(), plain.targets())
+        seen.append(x)
+        for cpg in (plain, lifted, unlifted):
+            cpg.step(0.01)
+    assert min(seen) < -0.5 and max(seen) > 0.5  # both halves of the step were seen
 
 
 def test_validation_schedules_are_prefixes_of_each_other() -> None:

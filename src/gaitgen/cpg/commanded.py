@@ -7,12 +7,16 @@ command drives) and Ijspeert's descending drive (a tonic input sets frequency an
     clock        two limit-cycle oscillators of unit energy, locked half a period apart (the legs)
     features     f(c) = (1, vx, vy, yaw, |vx|, |vy|, |yaw|); a right-leg joint reads the mirrored
                  command (vx, -vy, -yaw), so walking left is the mirror of walking right
-    target_j     offset_j(c) + sin_j(c) x_leg + cos_j(c) v_leg,   each of the three W_j . f(c)
+    target_j     offset_j(c) + sin_j(c) x_leg + cos_j(c) v_leg + lift_j(c) max(x_leg, 0),
+                 each of the four W_j . f(c)
     tau          W_tau . f(c): a faster or slower clock for another command
 
 (x, v) of a unit limit cycle is (sin, cos) of its phase, so sin_j and cos_j set the joint's
 amplitude and phase against its leg's step, and both pass smoothly through zero where a walk
 changes direction. Offsets may follow a leader joint's (`follows`, as a gait's offset_follows).
+The lift is Behnke's leg shortening: a half wave, on in one half of the leg's step only (the swing,
+once the other terms have put the step there), and it follows as the offsets do, so a knee's lift
+with the hip and ankle pitch following at -0.5 raises the foot and keeps it parallel to the floor.
 Everything is vectorised over the population; the clock is `LimitCycle`, so the contact phase
 pull of a gait's feedback acts on it as on any gait's first oscillator.
 """
@@ -38,13 +42,15 @@ class CommandedCPG:
     """A population's commanded gait: coefficients (population, joints, FEATURES) of each joint's
     offset, sin and cos terms, `tau` (population, FEATURES), `leg` (joints,) 0 left / 1 right clock,
     `mirrored` (joints,) whether the joint reads the mirrored command, `follows` (joints, joints)
-    with follows[j, k] = factor of joint k's offset added to joint j's."""
+    with follows[j, k] = factor of joint k's offset (and lift) added to joint j's; `lift` as the
+    others' coefficients, or None (no lift: the terms are not computed)."""
 
     def __init__(self, tau: np.ndarray, offset: np.ndarray, sine: np.ndarray, cosine: np.ndarray,
                  leg: np.ndarray, mirrored: np.ndarray, follows: np.ndarray, *, alpha: float = 2.0,
-                 lock: float = 0.5) -> None:
+                 lock: float = 0.5, lift: np.ndarray | None = None) -> None:
         self._tau_w = np.asarray(tau, dtype=float)
         self._w = np.stack([offset, sine, cosine], axis=1).astype(float)  # (population, 3, joints, features)
+        self._lift_w = None if lift is None or not np.any(lift) else np.asarray(lift, dtype=float)
         population, _, joints, _ = self._w.shape
         self._leg = np.asarray(leg, dtype=int)
         self._sign = np.where(np.asarray(mirrored, dtype=bool)[:, None], MIRRORED[None], 1.0)  # (joints, features)
@@ -84,6 +90,8 @@ class CommandedCPG:
         levels = np.einsum("pkjf,pjf->pkj", self._w, f)
         self._offset = levels[:, 0] @ self._follow.T
         self._sine, self._cosine = levels[:, 1], levels[:, 2]
+        if self._lift_w is not None:
+            self._lift = np.einsum("pjf,pjf->pj", self._lift_w, f) @ self._follow.T
         tau = self._tau_now(command)
         if not np.array_equal(tau, self.clock.tau):
             self.clock.set_params(tau=tau)
@@ -105,4 +113,8 @@ class CommandedCPG:
 
     def targets(self) -> np.ndarray:
         x, v = self.clock.state()
-        return self._offset + self._sine * x[:, self._leg] + self._cosine * v[:, self._leg]
+        legs = x[:, self._leg]
+        targets = self._offset + self._sine * legs + self._cosine * v[:, self._leg]
+        if self._lift_w is not None:
+            targets += self._lift * np.maximum(legs, 0.0)
+        return targets

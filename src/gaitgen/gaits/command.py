@@ -5,7 +5,7 @@ change the command, and the genes that make its swing and posture depend on the 
     vx = [-0.10, 0.30]          # m/s forward (the box; every command in its inscribed ellipsoid walks)
     vy = [-0.15, 0.15]          # m/s to the left
     yaw = [-1.0, 1.0]           # rad/s counter-clockwise
-    [command.genes]             # <joint>.<part>.<term> = gene range: part offset | sin | cos,
+    [command.genes]             # <joint>.<part>.<term> = gene range: part offset | sin | cos | lift,
     LHipPitch.sin.vx = [0, 1.5] # term base | vx | vy | yaw | abs_vx | abs_vy | abs_yaw; tau.<term>
 
 A schedule is a tuple of segments (start_s, vx, vy, yaw) from t = 0 of an episode; each holds until
@@ -25,7 +25,7 @@ from gaitgen.errors import UsageError
 
 AXES = ("vx", "vy", "yaw")
 UNITS = ("m/s", "m/s", "rad/s")
-PARTS = ("offset", "sin", "cos")
+PARTS = ("offset", "sin", "cos", "lift")  # lift: a half wave in the swing (`cpg.commanded`)
 VALIDATION_KEY = 20  # the validation schedule's generator seed: one schedule for every result of a gait
 
 Schedule = tuple[tuple[float, float, float, float], ...]
@@ -143,7 +143,7 @@ def parse_command(table: dict[str, Any] | None, side_joints: tuple[str, ...], wh
                 raise UsageError(f"{where}command.genes.{joint}.{part}: must be a table of terms (e.g. {part}.vx = [lo, hi])")
             for term, value in by_term.items():
                 if term not in FEATURES or (part in ("offset", "sin", "tau") and term == "base"):
-                    valid = [f for f in FEATURES if f != "base" or part == "cos"]
+                    valid = [f for f in FEATURES if f != "base" or part in ("cos", "lift")]
                     raise UsageError(f"{where}command.genes.{joint}.{part}.{term}: unknown term (valid: {', '.join(valid)})")
                 lo, hi = float(value[0]), float(value[1])
                 if not lo < hi:

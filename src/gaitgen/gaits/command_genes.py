@@ -15,7 +15,7 @@ from gaitgen.cpg.commanded import FEATURES, CommandedCPG
 from gaitgen.cpg.network import mirror_names
 from gaitgen.gaits.file import Gait
 
-PART_INDEX = {"offset": 0, "sin": 1, "cos": 2}
+PART_INDEX = {"offset": 0, "sin": 1, "cos": 2, "lift": 3}
 
 
 def command_gene_names(gait: Gait) -> list[tuple[str, tuple[float, float]]]:
@@ -30,7 +30,7 @@ def command_cpg(gait: Gait, params: dict[str, np.ndarray], offset_gene) -> Comma
     side, joints = gait.side_joints, gait.joints
     twin = dict(zip(mirror_names(gait.paired), gait.paired))  # right joint -> its left one
     own = {j: j for j in side} | twin
-    coefficients = np.zeros((3, population, len(joints), len(FEATURES)))
+    coefficients = np.zeros((len(PART_INDEX), population, len(joints), len(FEATURES)))
     tau = np.zeros((population, len(FEATURES)))
     tau[:, 0] = params["tau"]
     for j, joint in enumerate(joints):
@@ -54,4 +54,4 @@ def command_cpg(gait: Gait, params: dict[str, np.ndarray], offset_gene) -> Comma
             follows[names.index(right[follower]), names.index(right[leader])] = factor
     leg = np.array([1 if joint in twin else 0 for joint in joints])
     return CommandedCPG(tau, coefficients[0], coefficients[1], coefficients[2], leg, leg == 1, follows,
-                        alpha=gait.alpha)
+                        alpha=gait.alpha, lift=coefficients[3])
