@@ -11,6 +11,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from gaitgen.checks.robustness import summarise
 from gaitgen.cli import main
 from gaitgen.control.gait import gait_controller
 from gaitgen.control.timeline import EpisodeConfig
@@ -172,6 +173,23 @@ def test_a_field_around_the_start_surrounds_it_at_the_strip_s_density() -> None:
         BumpField(10, 0.01, shape="ring")
 
 
+def test_a_bump_field_the_robot_stops_in_front_of_is_survived_but_not_crossed() -> None:
+    """max_bump_m counts a case without a fall; max_bump_crossed_m also asks for half the nominal
+    distance, so a walk that stands at the field's edge from 1.5 cm on has crossed only 1 cm."""
+    def row(name, group, value, distance, fell=False):
+        return {"name": name, "group": group, "value": value, "direction": None, "phase": -1, "fell": fell,
+                "distance_m": distance}
+
+    rows = [row("nominal", "nominal", 0.0, 2.0), row("bump/0.5cm", "bump", 0.005, 1.9),
+            row("bump/1cm", "bump", 0.01, 1.2), row("bump/1.5cm", "bump", 0.015, 0.26),
+            row("bump/2cm", "bump", 0.02, 0.25)]
+    s = summarise(read_result(WALK), rows, SECONDS)
+    assert s["max_bump_m"] == 0.02 and s["max_bump_crossed_m"] == 0.01
+    rows[2]["fell"] = True
+    s = summarise(read_result(WALK), rows, SECONDS)
+    assert s["max_bump_m"] == s["max_bump_crossed_m"] == 0.005
+
+
 def test_robustness_json_has_the_suite_s_figures(tmp_path, capsys) -> None:
     out = tmp_path / "suite"
     assert main(["robustness", str(WALK), "--seconds", str(SECONDS), "--json", "--out", str(out)]) == 0
@@ -180,6 +198,7 @@ def test_robustness_json_has_the_suite_s_figures(tmp_path, capsys) -> None:
     assert set(s["max_push_Ns"]) == {"front", "back", "left", "right", "front-left", "front-right", "back-left",
                                      "back-right"}
     assert set(s["max_slope_deg"]) >= {"up", "down", "side"} and isinstance(s["max_bump_m"], float)
+    assert 0.0 <= s["max_bump_crossed_m"] <= s["max_bump_m"]
     assert all({"name", "fell", "distance_m"} <= set(c) for c in s["cases"])
     cases = {c["name"]: c for c in s["cases"]}
     assert not cases["nominal"]["fell"] and cases["push/front/3Ns/phase0"]["fell"]

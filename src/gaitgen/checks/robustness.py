@@ -43,6 +43,7 @@ PUSH_AT_S = 2.0  # after the settle (or a third of a shorter episode): the gait 
 BUMP_M = (0.005, 0.01, 0.015, 0.02)
 BUMP_DENSITY = 40.0  # boxes per square metre
 BUMP_SEED = 1
+CROSSED_SHARE = 0.5  # a bump field is crossed by a case that walks this share of the nominal distance
 SLOPE_DEG = (1.0, 2.0, 3.0, 4.0)
 SLOPES = {"up": 0, "down": 180, "left": 90, "right": -90}  # where the floor rises, degrees from the target
 FRICTION = (0.6, 0.8, 1.2, 1.4)
@@ -133,11 +134,13 @@ def run_cases(result: Result, cases: list[Case], seconds: float, workers: int = 
     return rows, traj.steps_simulated
 
 
-def _reach(rows: list[dict], values) -> float:
-    """The largest of `values` (mildest first) reached before the first case that fell (0: none)."""
+def _reach(rows: list[dict], values, short_of_m: float | None = None) -> float:
+    """The largest of `values` (mildest first) reached before the first case that fell (0: none), or,
+    with `short_of_m`, that fell or went less far than that."""
     reached = 0.0
     for value in values:
-        if any(r["fell"] for r in rows if r["value"] == value):
+        if any(r["fell"] or (short_of_m is not None and r["distance_m"] < short_of_m)
+               for r in rows if r["value"] == value):
             break
         reached = value
     return reached
@@ -161,6 +164,8 @@ def summarise(result: Result, rows: list[dict], seconds: float) -> dict:
         "push_times_s": push_times(result, seconds),
         "max_push_Ns": {d: _reach(group("push", d), PUSH_NS) for d in DIRECTIONS},
         "max_bump_m": _reach(group("bump"), BUMP_M),
+        # a robot that stops in front of the field does not fall: crossed asks for half the nominal distance
+        "max_bump_crossed_m": _reach(group("bump"), BUMP_M, CROSSED_SHARE * rows[0]["distance_m"]),
         "max_slope_deg": {"up": slopes["up"], "down": slopes["down"], "side": min(slopes["left"], slopes["right"]),
                           "left": slopes["left"], "right": slopes["right"]},
         "friction_range": band("friction", FRICTION), "mass_range": band("mass", MASS),

@@ -59,7 +59,8 @@ def _human(s: dict[str, Any]) -> None:
             outcome = f"fell {r['fall_time_s']:.1f} s" if r["fell"] and r["fall_time_s"] is not None else _mark([r])
             print(f"{r['name']:<24}{outcome:>10}{r['distance_m']:>14.2f}")
     slope = s["max_slope_deg"]
-    print(f"\nmax bump {s['max_bump_m'] * 100:g} cm; max slope up {slope['up']:g}, down {slope['down']:g}, "
+    print(f"\nmax bump {s['max_bump_m'] * 100:g} cm (crossed {s['max_bump_crossed_m'] * 100:g} cm); "
+          f"max slope up {slope['up']:g}, down {slope['down']:g}, "
           f"side {slope['side']:g} deg; friction x{s['friction_range'][0]:g}-{s['friction_range'][1]:g}, "
           f"mass x{s['mass_range'][0]:g}-{s['mass_range'][1]:g}, servo gain x{s['servo_gain_range'][0]:g}-"
           f"{s['servo_gain_range'][1]:g}, delay up to {s['max_delay_ms']:g} ms")
