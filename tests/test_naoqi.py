@@ -88,13 +88,37 @@ def fresh():
         nao.kill()
 
 
+STARVED_SHARE = 0.05  # a real-time run with more late ticks than this was starved by its host
+
+
+def starved(*summaries: dict) -> bool:
+    """Whether the host starved a real-time run: naoqi-sim's physics or deploy's loop late on more
+    than STARVED_SHARE of its ticks, or the sim dropping time (a resync)."""
+    return any(s.get("resyncs", 0) > 0 or s.get("late_ticks", 0) > STARVED_SHARE * max(s.get("ticks", 0), 1)
+               for s in summaries)
+
+
 def deploy_json(nao: NaoqiSim, result: Path, seconds: str) -> tuple[dict, dict]:
-    """`gaitgen deploy RESULT --json` on `nao` for `seconds`, then naoqi-sim stopped: both summaries."""
-    done = subprocess.run(gaitgen("deploy", str(result), "--url", nao.url, "--seconds", seconds, "--json"),
-                          capture_output=True, text=True, env=ENV, cwd=ROOT, timeout=60)
-    served = nao.stop()
-    assert done.returncode == 0, done.stderr
-    return json.loads(done.stdout), served
+    """`gaitgen deploy RESULT --json` on `nao` for `seconds`, then naoqi-sim stopped: both summaries.
+    A run that failed while the host starved it (both processes' own timing says so) runs once more
+    on a fresh naoqi-sim: a walk that falls on an unloaded host still fails."""
+    for attempt in (1, 2):
+        done = subprocess.run(gaitgen("deploy", str(result), "--url", nao.url, "--seconds", seconds, "--json"),
+                              capture_output=True, text=True, env=ENV, cwd=ROOT, timeout=60)
+        served = nao.stop()
+        try:
+            run = json.loads(done.stdout)
+        except json.JSONDecodeError:
+            run = {}
+        if done.returncode == 0 or attempt == 2 or not starved(served, run):
+            break
+        print(f"\nstarved by the host (deploy {run}, naoqi-sim {served}): once more")
+        nao = NaoqiSim()
+    try:
+        assert done.returncode == 0, (done.stderr, "deploy", run, "naoqi-sim", served)
+    finally:
+        nao.kill()
+    return run, served
 
 
 def test_deploy_walks_as_far_as_replay(fresh) -> None:
