@@ -1,6 +1,6 @@
 """How high a result's swing foot rises on the nominal floor: what a bump of a given height asks.
 
-Each foot's sole (the robot's `sole` box geoms) is followed over a replay, every tick after the
+Each foot's sole (the robot's sole boxes, `Foot.sole_name`) is followed over a replay, every tick after the
 first `--skip` seconds: the height of its centre above where it stands flat (a flat foot's lift)
 and of its lowest corner (a foot that rolls heel to toe keeps one corner low: what catches a
 bump's edge). The figures are each one's 95th percentile (the swing's top without the odd
@@ -46,10 +46,10 @@ def sole_heights(model: mujoco.MjModel, qpos: np.ndarray, soles: list[int]) -> t
 def clearance(name: str, seconds: float, skip_s: float, command: tuple[float, float, float]) -> dict:
     result = read_result(name)
     model = result.robot.model
-    soles = [g for g in range(model.ngeom) if "sole" in (model.geom(g).name or "")
-             and model.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX]
-    if not soles:
-        raise UsageError(f"{name}: its robot has no box geom named *sole*")
+    try:
+        soles = [model.geom(foot.sole_name).id for foot in result.robot.biped.feet]
+    except KeyError:
+        raise UsageError(f"{name}: its robot's sole boxes have no names in its model") from None
     metrics, traj = replay(result, seconds, keep_qpos=True, command=command if result.gait.command else None)
     substeps = result.robot.control_substeps
     qpos = traj.qpos[0][::substeps]

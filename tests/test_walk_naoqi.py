@@ -203,8 +203,9 @@ def test_walk_service_serves_gaitgen_walk_on_a_robot() -> None:
         walk = client.service("GaitgenWalk")
         went, error = move_to(walk, nao.motion)
         if error is not None or nao.motion.robotIsFallen():
-            service.kill()
-            pytest.fail(f"moveTo: {error}, went {went}; naoqi-sim: {nao.stop()}; service: {_output(service)}")
+            service.send_signal(signal.SIGINT)  # its soft stop and its summary, then naoqi-sim's
+            ended = _output(service)
+            pytest.fail(f"moveTo: {error}, went {went}; service: {ended}; naoqi-sim: {nao.stop()}")
         assert_near(went)
         assert walk.moveIsActive() is False
         time.sleep(0.5)  # the shaper's last slew to the stand pose

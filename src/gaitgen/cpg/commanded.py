@@ -50,6 +50,7 @@ class CommandedCPG:
                  lock: float = 0.5, lift: np.ndarray | None = None) -> None:
         self._tau_w = np.asarray(tau, dtype=float)
         self._w = np.stack([offset, sine, cosine], axis=1).astype(float)  # (population, 3, joints, features)
+        # apart from `_w`, and skipped when zero: a gait without a lift computes exactly as before it
         self._lift_w = None if lift is None or not np.any(lift) else np.asarray(lift, dtype=float)
         population, _, joints, _ = self._w.shape
         self._leg = np.asarray(leg, dtype=int)

@@ -66,6 +66,11 @@ class Foot:
     fsr: tuple[tuple[str, float, float], ...]  # (sensor name, x, y) in the sole plane
     sole_geom: str = ""  # an MJCF robot's own sole box (a table robot's sole is built: "<body>_sole")
 
+    @property
+    def sole_name(self) -> str:
+        """The sole box's geom name in the robot's model, whichever way the robot was made."""
+        return self.sole_geom or f"{self.body}_sole"
+
 
 @dataclass(frozen=True)
 class Physics:
@@ -234,7 +239,7 @@ def _add_sole(body: mujoco.MjsBody, foot: Foot, biped: Biped) -> None:
     cx, cy, bottom = foot.sole_centre
     contype, conaffinity = contact_group(biped, foot.body)
     body.add_geom(
-        name=f"{foot.body}_sole", type=mujoco.mjtGeom.mjGEOM_BOX,
+        name=foot.sole_name, type=mujoco.mjtGeom.mjGEOM_BOX,
         size=[length / 2, width / 2, thickness / 2], pos=[cx, cy, bottom + thickness / 2],
         rgba=[0.3, 0.3, 0.35, 1], contype=contype, conaffinity=conaffinity, mass=0, condim=3,
     )
