@@ -210,10 +210,13 @@ def generation_worlds(config: RunConfig, gait: Gait, generation: int) -> tuple:
     from the gait's ranges with a generator seeded by (seed, generation), so a resumed run, any
     number of workers and the Ray backend see the same worlds. Each starts from the stand pose with
     its joint angles off by N(0, start_noise_rad) (drawn from (seed, generation, world)): with a new
-    start each generation the optimiser cannot climb one numerical trajectory (a knife edge)."""
+    start each generation the optimiser cannot climb one numerical trajectory (a knife edge). With
+    `[worlds] ramp_generations` the drawn ranges grow from the nominal world's to the full ones over
+    that many generations (a curriculum: the first generations learn to walk at all)."""
     worlds = (World(),)
     if (config.worlds or 1) > 1:
-        worlds = gait_worlds(gait, config.episode_s, config.worlds, [config.seed, generation])
+        share = min(1.0, generation / gait.worlds_ramp) if gait.worlds_ramp else 1.0
+        worlds = gait_worlds(gait, config.episode_s, config.worlds, [config.seed, generation], share)
     if not config.start_noise_rad:
         return () if len(worlds) == 1 else worlds
     return tuple(dataclasses.replace(w, start=Start(config.start_noise_rad, (config.seed, generation, TRAIN_KEY, k)))

@@ -26,6 +26,8 @@ from gaitgen.schemas import did_you_mean
 if TYPE_CHECKING:
     from gaitgen.robots import RobotModel
 
+NOT_RANGES = ("count", "worst", "ramp_generations", "bump_field", "bump_count")  # [worlds] keys that are not a range
+
 
 def available() -> list[str]:
     return sorted(p.name.removesuffix(".toml") for p in resources.files("gaitgen.gaits").iterdir() if p.name.endswith(".toml"))
@@ -147,9 +149,10 @@ def _parse(data: dict[str, Any], source: str, where: str) -> Gait:
         mirror_phase_range=_range(genes["mirror_phase"], f"{where}genes.mirror_phase") if "mirror_phase" in genes else None,
         sprint=sprint_factors(data.get("sprint"), where),
         worlds=int(worlds.get("count", 1)), worlds_worst=int(worlds.get("worst", 0)),
+        worlds_ramp=int(worlds.get("ramp_generations", 0)),
         world_ranges=tuple((key, _range(value, f"{where}worlds.{key}") if value[0] != value[1] else
                             (float(value[0]), float(value[1])))
-                           for key, value in worlds.items() if key not in ("count", "worst", "bump_field", "bump_count")),
+                           for key, value in worlds.items() if key not in NOT_RANGES),
         bump_field=str(worlds.get("bump_field", "strip")),
         bump_count=int(worlds["bump_count"]) if "bump_count" in worlds else None,
         contact=_contact(data.get("feedback", {}).get("contact"), where),

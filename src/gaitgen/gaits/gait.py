@@ -62,6 +62,7 @@ class Gait:
     bump_field: str = "strip"  # [worlds] bump_field: the drawn bumps' field, a strip ahead or "around" the start
     bump_count: int | None = None  # [worlds] bump_count: its boxes (None: as dense as the default strip's 60)
     worlds_worst: int = 0  # [worlds] worst: fitness is the mean of a candidate's this many worst worlds (0: all)
+    worlds_ramp: int = 0  # [worlds] ramp_generations: drawn ranges grow from the nominal world's over these (0: full)
     unmirrored: tuple[str, ...] = ()  # side joints oscillated once, not mirrored (the Nao's one HipYawPitch motor)
     turn: float = 0.0  # [fitness] turn: +1 left, -1 right: scored on heading change, not on travel
     drift_weight: float = 0.0  # [fitness] drift_weight: a turning gait's penalty, rad per m travelled

@@ -55,6 +55,7 @@ SCHEMA = table(
         "worlds": table({
             "count": {"type": "integer", "minimum": 1},
             "worst": {"type": "integer", "minimum": 1},
+            "ramp_generations": {"type": "integer", "minimum": 1},
             "friction": {**PAIR, "items": {"type": "number", "exclusiveMinimum": 0}},
             "mass": {**PAIR, "items": {"type": "number", "exclusiveMinimum": 0}},
             "servo_gain": {**PAIR, "items": {"type": "number", "exclusiveMinimum": 0}},

@@ -30,23 +30,26 @@ from gaitgen.sim.worlds import Ranges, World, draw
 KEPT = 8  # candidates whose commands an evaluator keeps (a champion's checks reuse them)
 
 
-def world_ranges(gait: Gait, episode_s: float) -> Ranges:
+def world_ranges(gait: Gait, episode_s: float, share: float = 1.0) -> Ranges:
     """The ranges a gait's random worlds are drawn from: its [worlds] table over the defaults,
-    delays in ms turned into 10 ms ticks, pushes within the episode."""
+    delays in ms turned into 10 ms ticks, pushes within the episode; `share` of the way from the
+    nominal world (`Ranges.ramped`: a curriculum's early generations)."""
     table = dict(gait.world_ranges)
     fields = {key: table[key] for key in ("friction", "mass", "servo_gain", "bump_height_m", "slope_deg", "push_Ns")
               if key in table}
     fields.update(bump_field=gait.bump_field, bump_count=gait.bump_count)
     if "delay_ms" in table:
         fields["delay_ticks"] = tuple(int(round(ms / 10.0)) for ms in table["delay_ms"])
-    return Ranges(**fields, push_time_s=(min(1.0, episode_s / 2), max(episode_s - 1.0, episode_s / 2)))
+    ranges = Ranges(**fields, push_time_s=(min(1.0, episode_s / 2), max(episode_s - 1.0, episode_s / 2)))
+    return ranges.ramped(share)
 
 
-def gait_worlds(gait: Gait, episode_s: float, count: int, key: list[int]) -> tuple[World, ...]:
-    """The nominal world and count - 1 drawn from the gait's ranges (bump fields along its target)
-    by a generator seeded with `key`: the same worlds wherever and whenever they are drawn."""
+def gait_worlds(gait: Gait, episode_s: float, count: int, key: list[int], share: float = 1.0) -> tuple[World, ...]:
+    """The nominal world and count - 1 drawn from the gait's ranges (bump fields along its target;
+    `share` of the way from the nominal world) by a generator seeded with `key`: the same worlds
+    wherever and whenever they are drawn."""
     rng = np.random.default_rng(key)
-    return draw(rng, world_ranges(gait, episode_s), count, float(np.arctan2(*gait.target[::-1])))
+    return draw(rng, world_ranges(gait, episode_s, share), count, float(np.arctan2(*gait.target[::-1])))
 
 
 class Evaluator:

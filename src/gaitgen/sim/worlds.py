@@ -182,6 +182,23 @@ class Ranges:
     push_Ns: tuple[float, float] = (0.0, 2.0)
     push_time_s: tuple[float, float] = (1.0, 9.0)  # after the settle: within the episode
 
+    def ramped(self, share: float) -> Ranges:
+        """These ranges `share` (0..1) of the way from the nominal world to themselves: a curriculum's
+        worlds early in a run (every range's ends moved toward the nominal value, so 0 is the nominal
+        world drawn every time, 1 these ranges; delays rounded to whole ticks)."""
+        if not 0.0 <= share <= 1.0:
+            raise ValueError(f"share must be in [0, 1], got {share}")
+        if share == 1.0:
+            return self
+        moved = {key: tuple(nominal + share * (end - nominal) for end in getattr(self, key))
+                 for key, nominal in NOMINAL.items()}
+        moved["delay_ticks"] = tuple(int(round(end)) for end in moved["delay_ticks"])
+        return dataclasses.replace(self, **moved)
+
+
+NOMINAL = {"friction": 1.0, "mass": 1.0, "servo_gain": 1.0, "delay_ticks": 0, "bump_height_m": 0.0, "slope_deg": 0.0,
+           "push_Ns": 0.0}  # each drawn range's value in the nominal world (`World()`)
+
 
 def draw(rng: np.random.Generator, ranges: Ranges, k: int, direction_rad: float = 0.0) -> tuple[World, ...]:
     """The nominal world and k - 1 random ones, every number from `rng` in a fixed order (same
