@@ -210,6 +210,12 @@ def test_robustness_json_has_the_suite_s_figures(tmp_path, capsys) -> None:
     assert robust["max_push_Ns"]["front"] > s["max_push_Ns"]["front"] and robust["survived"] > s["survived"]
     assert {p.name for p in out.iterdir()} == {"push.png", "cases.csv", "robustness.json", "lock"}
     assert (out / "cases.csv").read_text().count("\n") == s["total"] + 1
+    # --case: the named ones and the nominal one, each with the whole suite's numbers, and no suite files
+    some = tmp_path / "some"
+    assert main(["robustness", str(WALK), "--seconds", str(SECONDS), "--json", "--case", "bump", "--out", str(some)]) == 0
+    part = json.loads(capsys.readouterr().out)
+    assert [c["name"] for c in part["cases"]] == ["nominal", "bump/0.5cm", "bump/1cm", "bump/1.5cm", "bump/2cm"]
+    assert part["cases"] == [cases[c["name"]] for c in part["cases"]] and not some.exists()
     # gaitgen report: the suite as a section, alone or beside the run it belongs to
     run = tmp_path / "run"
     run.mkdir()

@@ -28,9 +28,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gaitgen.errors import UsageError
 from gaitgen.plotting import pyplot, save_png
 from gaitgen.results import Result
+from gaitgen.schemas import did_you_mean
 from gaitgen.sim.in_worlds import simulate
+from gaitgen.sim.trajectories import Trajectories
 from gaitgen.sim.trials import trial_worlds
 from gaitgen.sim.worlds import BumpField, Push, World
 from gaitgen.storage import write_table
@@ -112,17 +115,32 @@ def suite(result: Result, seconds: float) -> list[Case]:
     return cases
 
 
-def run_cases(result: Result, cases: list[Case], seconds: float, workers: int = 2) -> tuple[list[dict], int]:
+def select(cases: list[Case], name: str) -> list[Case]:
+    """The cases `name` names: one by its full name (`bump/1.5cm`), or all under a part of it
+    (`bump`, `push/back`); the nominal case first whatever is named, so a distance can be compared."""
+    stem = name.rstrip("/")
+    chosen = [c for c in cases if c.name == stem or c.name.startswith(stem + "/")]
+    if not chosen:
+        groups = sorted({c.name.split("/")[0] for c in cases})
+        raise UsageError(f"--case {name}: no case of the suite is named so{did_you_mean(stem, [c.name for c in cases])}"
+                         f" (the groups: {', '.join(groups)})")
+    return chosen if chosen[0] is cases[0] else [cases[0], *chosen]
+
+
+def run_cases(result: Result, cases: list[Case], seconds: float, workers: int = 2,
+              keep_qpos: bool = False) -> tuple[list[dict], Trajectories]:
     """Each case's outcome (name, group, value, direction, phase, fell, fall_time_s, distance_m,
-    drift_m), and the physics steps simulated. `result` may be a trained policy (`envs.policy`)."""
+    drift_m), and the trajectories (`steps_simulated`; with `keep_qpos` every step's qpos, for a
+    video). `result` may be a trained policy (`envs.policy`)."""
     robot = result.robot
     config, task = result.episode(seconds, result.walk_command), result.task(robot)
     worlds = [case.world for case in cases]
     if result.closed_loop:
-        traj = simulate(robot, worlds, config, task, workers=workers,
+        traj = simulate(robot, worlds, config, task, workers=workers, keep_qpos=keep_qpos,
                         controllers=lambda rows: result.controller(robot, config, len(rows)))
     else:
-        traj = simulate(robot, worlds, config, task, commands=result.commands(robot, config), workers=workers)
+        traj = simulate(robot, worlds, config, task, commands=result.commands(robot, config), workers=workers,
+                        keep_qpos=keep_qpos)
     metrics = task.score(traj)
     rows = []
     for i, case in enumerate(cases):
@@ -131,7 +149,7 @@ def run_cases(result: Result, cases: list[Case], seconds: float, workers: int = 
                      "phase": case.phase, "fell": row["fell"] or row["failure"] is not None,
                      "fall_time_s": row["fall_time_s"], "distance_m": row["distance_m"], "drift_m": row["drift_m"],
                      "failure": row["failure"]})
-    return rows, traj.steps_simulated
+    return rows, traj
 
 
 def _reach(rows: list[dict], values, short_of_m: float | None = None) -> float:
@@ -180,9 +198,9 @@ def robustness(result: Result, seconds: float, workers: int = 2) -> dict:
     """Run the suite on one result: its summary (with `cases` and the wall time)."""
     started = time.perf_counter()
     cases = suite(result, seconds)
-    rows, steps = run_cases(result, cases, seconds, workers)
+    rows, traj = run_cases(result, cases, seconds, workers)
     summary = summarise(result, rows, seconds)
-    summary["steps_simulated"], summary["wall_s"] = steps, time.perf_counter() - started
+    summary["steps_simulated"], summary["wall_s"] = traj.steps_simulated, time.perf_counter() - started
     return summary
 
 

@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 from typing import Any
 
+from gaitgen.cli.playback import output
 from gaitgen.cli.support import command, emit, result_of
 from gaitgen.errors import UsageError
 from gaitgen.options import positive
@@ -18,6 +19,10 @@ def cmd_robustness(args: argparse.Namespace) -> None:
     from gaitgen.storage import atomic_write, writable
 
     result = result_of(args, Path(args.result), policy=True)  # a bad file is refused before anything runs
+    if args.case is not None:
+        return _some_cases(args, result)
+    if args.video is not None:
+        raise UsageError("--video films one case: name it with --case (e.g. --case bump/1.5cm)")
     out = Path(args.out) if args.out else Path("runs") / "robustness" / result.name
     if out.exists() and not out.is_dir():
         raise UsageError(f"--out {out} exists and is not a directory")
@@ -32,6 +37,41 @@ def cmd_robustness(args: argparse.Namespace) -> None:
         summary["files"] = {k: str(v) for k, v in files.items()}
         atomic_write(files["json"], (json.dumps(summary, indent=1) + "\n").encode())
     emit(summary, args.json, _human)
+
+
+def _some_cases(args: argparse.Namespace, result) -> None:
+    """`--case`: only the named cases (and the nominal one), a table of them, no suite files; with
+    `--video`, the one named case filmed in its world (its bumps drawn)."""
+    from gaitgen.checks.robustness import run_cases, select, suite
+
+    cases = select(suite(result, args.seconds), args.case)
+    if args.video is not None and len(cases) != 2:
+        raise UsageError(f"--video films one case; --case {args.case} names {len(cases) - 1}")
+    rows, traj = run_cases(result, cases, args.seconds, args.workers, keep_qpos=args.video is not None)
+    summary: dict[str, Any] = {"name": result.name, "gait": result.gait.name, "seconds": args.seconds,
+                               "survived": sum(not r["fell"] for r in rows), "total": len(rows),
+                               "steps_simulated": traj.steps_simulated, "cases": rows}
+    if args.video is not None:
+        from gaitgen.playback.replay import video_frames
+        from gaitgen.sim.render import VIDEO_FPS, frames, save_video
+
+        qpos = video_frames(traj, row=1)
+        model = cases[1].world.model(result.robot)
+        summary["video"] = str(args.video)
+        summary["video_frames"] = save_video(frames(result.robot, qpos, model=model), args.video, VIDEO_FPS,
+                                             total=len(qpos))
+    emit(summary, args.json, _human_cases)
+
+
+def _human_cases(s: dict[str, Any]) -> None:
+    print(f"{s['gait']} ({s['name']}), {s['seconds']:g} s a case after the settle: {s['survived']} of {s['total']} "
+          f"cases without a fall")
+    print(f"{'case':<32}{'outcome':>10}{'distance (m)':>14}")
+    for r in s["cases"]:
+        outcome = f"fell {r['fall_time_s']:.1f} s" if r["fell"] and r["fall_time_s"] is not None else _mark([r])
+        print(f"{r['name']:<32}{outcome:>10}{r['distance_m']:>14.2f}")
+    if "video" in s:
+        print(f"wrote {s['video']} ({s['video_frames']} frames)")
 
 
 def _mark(rows: list[dict]) -> str:
@@ -80,3 +120,8 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--out", metavar="DIR", help="where push.png, cases.csv and robustness.json go "
                         "(default runs/robustness/NAME)")
     parser.add_argument("--workers", type=positive(int, "--workers"), default=2, help="physics threads (default 2)")
+    parser.add_argument("--case", metavar="NAME", help="run only these cases (and the nominal one) and write no "
+                        "suite files: a case's name as cases.csv gives it (bump/1.5cm) or a part of it (bump, "
+                        "push/back)")
+    parser.add_argument("--video", metavar="PATH.mp4", type=output("--video", ".mp4"),
+                        help="with a --case that names one case: a video of it in its world (its bumps drawn)")

@@ -94,7 +94,7 @@ def write_csv(path: Path, columns: list[str], data: np.ndarray) -> None:
     atomic_write(path, text.getvalue().encode())
 
 
-def video_frames(traj: Trajectories) -> list[np.ndarray]:
-    """qpos samples at the video's frame rate, up to the fall (or the end)."""
-    samples = traj.qpos[0][:: frame_stride(traj.timestep)]
+def video_frames(traj: Trajectories, row: int = 0) -> list[np.ndarray]:
+    """A row's qpos samples at the video's frame rate, up to the fall (or the end)."""
+    samples = traj.qpos[row][:: frame_stride(traj.timestep)]
     return [q for q in samples if np.isfinite(q).all()]

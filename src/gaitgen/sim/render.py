@@ -38,14 +38,17 @@ def _camera(robot: RobotModel, distance: float = 1.1) -> mujoco.MjvCamera:
     return camera
 
 
-def frames(robot: RobotModel, qpos: Iterable[np.ndarray], width: int = 640, height: int = 480) -> Iterable[np.ndarray]:
-    """RGB frames of the robot at each given qpos, seen by a camera that follows the torso."""
-    data = mujoco.MjData(robot.model)
+def frames(robot: RobotModel, qpos: Iterable[np.ndarray], width: int = 640, height: int = 480,
+           model: mujoco.MjModel | None = None) -> Iterable[np.ndarray]:
+    """RGB frames of the robot at each given qpos, seen by a camera that follows the torso; `model`:
+    a world's (its bumps drawn; the robot's own by default)."""
+    model = robot.model if model is None else model
+    data = mujoco.MjData(model)
     camera = _camera(robot)
-    with mujoco.Renderer(robot.model, height=height, width=width) as renderer:
+    with mujoco.Renderer(model, height=height, width=width) as renderer:
         for q in qpos:
             data.qpos[:] = q
-            mujoco.mj_forward(robot.model, data)
+            mujoco.mj_forward(model, data)
             renderer.update_scene(data, camera)
             yield renderer.render().copy()
 
