@@ -202,6 +202,9 @@ def test_robustness_json_has_the_suite_s_figures(tmp_path, capsys) -> None:
     assert all({"name", "fell", "distance_m"} <= set(c) for c in s["cases"])
     cases = {c["name"]: c for c in s["cases"]}
     assert not cases["nominal"]["fell"] and cases["push/front/3Ns/phase0"]["fell"]
+    # which way it fell: a push from behind topples it forward, one from its right to the left
+    assert cases["push/front/3Ns/phase0"]["fell_to"] == "forward" and cases["push/left/3Ns/phase0"]["fell_to"] == "left"
+    assert sum(s["falls_to"].values()) == sum(c["fell"] for c in s["cases"]) and cases["nominal"]["fell_to"] is None
     assert 0 < s["max_push_Ns"]["front"] < 3
     # the shipped robust gait (closed loop, evolved crouched in worlds) takes the push that fells the test walk
     assert main(["robustness", "frontal-robust", "--seconds", str(SECONDS), "--json", "--out", str(tmp_path / "r")]) == 0

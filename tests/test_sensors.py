@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from gaitgen.sensing.keys import ODOMETRY_KEYS, fsr_key, inertial_key, joint_key
-from gaitgen.sensing.posture import tilt
+from gaitgen.sensing.posture import lean_direction, tilt
 from gaitgen.sensing.sensors import Sensors
 from gaitgen.sensing.stream import SensorNoise, SensorStream
 
@@ -96,3 +96,23 @@ def test_a_closed_loop_computes_only_the_parts_its_keys_need_and_those_exactly(r
     columns = [reader.index[key] for key in keys]
     assert np.array_equal(some[:, columns], full[:, columns])
     assert np.array_equal(reader.read(states, touch, PARTS), full)
+
+
+def _quat(axis: str, angle: float) -> np.ndarray:
+    half = 0.5 * angle
+    return np.array([np.cos(half), *(np.sin(half) * np.eye(3)["xyz".index(axis)])])
+
+
+def _times(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    out = np.empty(4)
+    mujoco.mju_mulQuat(out, a, b)
+    return out
+
+
+@pytest.mark.parametrize("yaw", [0.0, 1.2, -2.9])
+def test_a_fall_s_direction_is_the_torso_s_lean_in_its_own_heading(yaw) -> None:
+    """Pitched about y the torso's top goes forward, rolled about x to the right; the same lean seen
+    from any heading (the robot turned first) is the same direction."""
+    facing = _quat("z", yaw)
+    for axis, angle, way in (("y", 0.8, "forward"), ("y", -0.8, "backward"), ("x", 0.8, "right"), ("x", -0.8, "left")):
+        assert lean_direction(_times(facing, _quat(axis, angle))) == way

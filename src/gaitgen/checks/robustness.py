@@ -32,6 +32,7 @@ from gaitgen.errors import UsageError
 from gaitgen.plotting import pyplot, save_png
 from gaitgen.results import Result
 from gaitgen.schemas import did_you_mean
+from gaitgen.sensing.posture import LEANS, lean_direction
 from gaitgen.sim.in_worlds import simulate
 from gaitgen.sim.trajectories import Trajectories
 from gaitgen.sim.trials import trial_worlds
@@ -130,7 +131,7 @@ def select(cases: list[Case], name: str) -> list[Case]:
 def run_cases(result: Result, cases: list[Case], seconds: float, workers: int = 2,
               keep_qpos: bool = False) -> tuple[list[dict], Trajectories]:
     """Each case's outcome (name, group, value, direction, phase, fell, fall_time_s, distance_m,
-    drift_m), and the trajectories (`steps_simulated`; with `keep_qpos` every step's qpos, for a
+    drift_m, failure, fell_to: which way the torso leaned as it fell), and the trajectories (`steps_simulated`; with `keep_qpos` every step's qpos, for a
     video). `result` may be a trained policy (`envs.policy`)."""
     robot = result.robot
     config, task = result.episode(seconds, result.walk_command), result.task(robot)
@@ -145,10 +146,12 @@ def run_cases(result: Result, cases: list[Case], seconds: float, workers: int = 
     rows = []
     for i, case in enumerate(cases):
         row = metrics.row(i)
+        pose = traj.torso[i, traj.fall_step[i], 3:7] if row["fell"] else None  # the torso as it fell
         rows.append({"name": case.name, "group": case.group, "value": case.value, "direction": case.direction,
                      "phase": case.phase, "fell": row["fell"] or row["failure"] is not None,
                      "fall_time_s": row["fall_time_s"], "distance_m": row["distance_m"], "drift_m": row["drift_m"],
-                     "failure": row["failure"]})
+                     "failure": row["failure"],
+                     "fell_to": lean_direction(pose) if pose is not None and np.isfinite(pose).all() else None})
     return rows, traj
 
 
@@ -190,6 +193,7 @@ def summarise(result: Result, rows: list[dict], seconds: float) -> dict:
         "servo_gain_range": band("servo_gain", GAIN), "max_delay_ms": _reach(group("delay"), DELAY_MS),
         "perturbed_starts": {"survived": sum(not r["fell"] for r in group("start")), "total": len(group("start")),
                              "sigma_rad": list(START_SIGMA_RAD)},
+        "falls_to": {way: sum(r["fell_to"] == way for r in rows) for way in LEANS},
         "cases": rows,
     }
 
@@ -204,7 +208,8 @@ def robustness(result: Result, seconds: float, workers: int = 2) -> dict:
     return summary
 
 
-CSV_COLUMNS = ("name", "group", "value", "direction", "phase", "fell", "fall_time_s", "distance_m", "drift_m", "failure")
+CSV_COLUMNS = ("name", "group", "value", "direction", "phase", "fell", "fall_time_s", "distance_m", "drift_m", "failure",
+               "fell_to")
 
 
 def write_csv(path, rows: list[dict]) -> None:

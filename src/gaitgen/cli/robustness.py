@@ -66,12 +66,19 @@ def _some_cases(args: argparse.Namespace, result) -> None:
 def _human_cases(s: dict[str, Any]) -> None:
     print(f"{s['gait']} ({s['name']}), {s['seconds']:g} s a case after the settle: {s['survived']} of {s['total']} "
           f"cases without a fall")
-    print(f"{'case':<32}{'outcome':>10}{'distance (m)':>14}")
+    print(f"{'case':<32}{'outcome':>20}{'distance (m)':>14}")
     for r in s["cases"]:
-        outcome = f"fell {r['fall_time_s']:.1f} s" if r["fell"] and r["fall_time_s"] is not None else _mark([r])
-        print(f"{r['name']:<32}{outcome:>10}{r['distance_m']:>14.2f}")
+        outcome = _outcome(r)
+        print(f"{r['name']:<32}{outcome:>20}{r['distance_m']:>14.2f}")
     if "video" in s:
         print(f"wrote {s['video']} ({s['video_frames']} frames)")
+
+
+def _outcome(r: dict) -> str:
+    """"ok", or when and which way a case fell ("fell 5.2 s backward")."""
+    if not (r["fell"] and r["fall_time_s"] is not None):
+        return _mark([r])
+    return f"fell {r['fall_time_s']:.1f} s" + (f" {r['fell_to']}" if r.get("fell_to") else "")
 
 
 def _mark(rows: list[dict]) -> str:
@@ -93,11 +100,11 @@ def _human(s: dict[str, Any]) -> None:
     for direction, best in s["max_push_Ns"].items():
         cells = [_mark([r for r in pushes if r["direction"] == direction and r["value"] == v]) for v in impulses]
         print(f"{direction:<12}" + "".join(f"{c:>9}" for c in cells) + f"{best:>7g}")
-    print(f"\n{'case':<24}{'outcome':>10}{'distance (m)':>14}")
+    print(f"\n{'case':<24}{'outcome':>20}{'distance (m)':>14}")
     for r in cases:
         if r["group"] not in ("push", "nominal"):
-            outcome = f"fell {r['fall_time_s']:.1f} s" if r["fell"] and r["fall_time_s"] is not None else _mark([r])
-            print(f"{r['name']:<24}{outcome:>10}{r['distance_m']:>14.2f}")
+            outcome = _outcome(r)
+            print(f"{r['name']:<24}{outcome:>20}{r['distance_m']:>14.2f}")
     slope = s["max_slope_deg"]
     print(f"\nmax bump {s['max_bump_m'] * 100:g} cm (crossed {s['max_bump_crossed_m'] * 100:g} cm); "
           f"max slope up {slope['up']:g}, down {slope['down']:g}, "
@@ -108,6 +115,8 @@ def _human(s: dict[str, Any]) -> None:
     sigmas = ", ".join(f"{x:g}" for x in starts["sigma_rad"])
     print(f"perturbed starts (joint angles + N(0, sigma), sigma {sigmas} rad): survived {starts['survived']} of "
           f"{starts['total']}")
+    if any(s["falls_to"].values()):
+        print("falls, the way the torso went: " + ", ".join(f"{n} {way}" for way, n in s["falls_to"].items() if n))
     print(f"wrote {s['files']['plot']}, {s['files']['csv']}, {s['files']['json']}")
 
 

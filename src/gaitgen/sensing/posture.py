@@ -38,6 +38,25 @@ def heading_track(start: np.ndarray, quats: np.ndarray) -> np.ndarray:
     return np.unwrap(np.concatenate([first, yaw], axis=-1), axis=-1)
 
 
+LEANS = ("forward", "left", "backward", "right")  # counter-clockwise from the torso's heading
+
+
+def lean(quat: np.ndarray) -> np.ndarray:
+    """Which way the torso leans: its up axis on the floor, in its own heading frame, (..., 2):
+    forward and leftward components (0, 0 upright), from (..., 4) wxyz quaternions."""
+    w, x, y, z = quat[..., 0], quat[..., 1], quat[..., 2], quat[..., 3]
+    up_x, up_y = 2.0 * (x * z + w * y), 2.0 * (y * z - w * x)
+    yaw = heading(quat)
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.stack([c * up_x + s * up_y, c * up_y - s * up_x], axis=-1)
+
+
+def lean_direction(quat: np.ndarray) -> str:
+    """The nearest of `LEANS` to where one torso pose (4,) leans: how a fall went."""
+    forward, left = lean(quat)
+    return LEANS[int(np.round(np.arctan2(left, forward) / (np.pi / 2))) % 4]
+
+
 def fallen(height: np.ndarray, quat: np.ndarray, stand_height: float) -> np.ndarray:
     """Torso below 60% of its standing height, or tilted more than 50 degrees."""
     return (height < FALL_HEIGHT_FRACTION * stand_height) | (tilt(quat) > FALL_TILT_RAD)
