@@ -229,6 +229,7 @@ def test_robustness_json_has_the_suite_s_figures(tmp_path, capsys) -> None:
         page = (tmp_path / "page.html").read_text()
         assert "<h2>Robustness</h2>" in page and f"{s['survived']} of {s['total']} cases" in page
         assert f'data-key="robustness.max push front (N s)">{s["max_push_Ns"]["front"]:g}' in page
+        assert f"{s['falls_to']['forward']} forward" in page and "robustness.max bump crossed (m)" in page
 
 
 @pytest.mark.parametrize("argv, words", [

@@ -157,6 +157,11 @@ def _robustness_section(directory: Path) -> str:
                    **{f"max slope {side} (deg)": value for side, value in suite["max_slope_deg"].items()},
                    "friction": suite["friction_range"], "mass": suite["mass_range"],
                    "servo gain": suite["servo_gain_range"], "max delay (ms)": suite["max_delay_ms"]}
+        if "max_bump_crossed_m" in suite:  # summaries of earlier releases lack the newer figures
+            summary["max bump crossed (m)"] = suite["max_bump_crossed_m"]
+        if "falls_to" in suite:
+            summary["falls, the way the torso went"] = ", ".join(f"{n} {way}" for way, n in suite["falls_to"].items()
+                                                                 if n) or "none"
     except (KeyError, TypeError, AttributeError) as error:
         raise UsageError(f"report: {directory / 'robustness.json'} is not a gaitgen robustness summary "
                          f"({error.__class__.__name__}: {error})") from None
