@@ -212,7 +212,7 @@ def generation_worlds(config: RunConfig, gait: Gait, generation: int) -> tuple:
     its joint angles off by N(0, start_noise_rad) (drawn from (seed, generation, world)): with a new
     start each generation the optimiser cannot climb one numerical trajectory (a knife edge). With
     `[worlds] ramp_generations` the drawn ranges grow from the nominal world's to the full ones over
-    that many generations (a curriculum: the first generations learn to walk at all)."""
+    that many generations (a curriculum, as legged RL's terrain curricula)."""
     worlds = (World(),)
     if (config.worlds or 1) > 1:
         share = min(1.0, generation / gait.worlds_ramp) if gait.worlds_ramp else 1.0
