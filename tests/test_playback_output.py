@@ -27,7 +27,7 @@ def test_replay_csv_has_a_row_a_tick_and_ends_where_the_metrics_do(tmp_path, cap
         rows = list(csv.reader(file))
     header, values = rows[0], np.array(rows[1:], dtype=float)
     joints = read_result(WALK).gait.joints
-    assert header == ["t_s", "x_m", "y_m", "z_m", "yaw_rad"] + [
+    assert header == ["t_s", "x_m", "y_m", "z_m", "yaw_rad", "roll_rad", "pitch_rad"] + [
         f"{joint}_{kind}_rad" for joint in joints for kind in ("command", "angle")]
     settle = read_result(WALK).settle_s
     assert not summary["fell"] and summary["csv_rows"] == len(values) == round((settle + 2) / 0.01)
@@ -35,7 +35,28 @@ def test_replay_csv_has_a_row_a_tick_and_ends_where_the_metrics_do(tmp_path, cap
     assert values[0, 0] == pytest.approx(0.01 - settle) and values[-1, 0] == pytest.approx(2.0)
     assert values[-1, 1] == pytest.approx(summary["distance_m"], abs=1e-8)  # frontal: target +x, start x = 0
     assert values[-1, 4] - values[0, 4] == pytest.approx(summary["heading_change_rad"], abs=1e-3)
+    roll, pitch = values[:, 5], values[:, 6]  # the fast test walk leans into its walk (pitch > 0: forward)
+    assert (np.abs(roll) < 0.3).all() and 0.0 < pitch.mean() < 0.6 and np.ptp(pitch) > 0.01
     assert not list(tmp_path.glob(".*partial*"))
+
+
+def test_a_gait_with_feedback_tabulates_the_commands_its_loop_sent(tmp_path, capsys):
+    """frontal-robust's commands depend on its readings: the table records them as they were sent, and
+    the run is the plain replay's, number for number."""
+    path = tmp_path / "robust.csv"
+    assert main(["replay", "frontal-robust", "--seconds", "2", "--csv", str(path), "--json"]) == 0
+    tabled = json.loads(capsys.readouterr().out)
+    assert main(["replay", "frontal-robust", "--seconds", "2", "--json"]) == 0
+    plain = json.loads(capsys.readouterr().out)
+    assert tabled["distance_m"] == plain["distance_m"] and tabled["fitness"] == plain["fitness"]
+    data = np.loadtxt(path, delimiter=",", skiprows=1)
+    header = path.read_text().splitlines()[0].split(",")
+    assert len(data) == tabled["csv_rows"] and data[-1, 1] == pytest.approx(plain["distance_m"], abs=1e-8)
+    knee = data[:, header.index("LKneePitch_command_rad")]
+    assert np.ptp(knee) > 0.1 and data[data[:, 0] > 1.0, 6].mean() > 0.2  # it swings, crouched and leaning forward
+    low, median, high = plain["torso_pitch_deg"]  # the summary's lean: the table's pitch after the settle
+    after = np.degrees(data[data[:, 0] > 0.0, 6])
+    assert low < median < high and median == pytest.approx(np.median(after), abs=0.5) and median > 10
 
 
 def test_the_csv_stops_at_the_fall():

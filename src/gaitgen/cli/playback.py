@@ -40,7 +40,7 @@ def velocity(text: str) -> tuple[float, float, float]:
 
 
 def cmd_replay(args: argparse.Namespace) -> None:
-    from gaitgen.playback.replay import replay, replay_commands, tick_table, video_frames, write_csv
+    from gaitgen.playback.replay import replay, replay_commands, tick_table, torso_pitch_deg, video_frames, write_csv
 
     result = result_of(args, Path(args.result), policy=True)
     video, table, command = args.video, args.csv, args.command
@@ -52,7 +52,7 @@ def cmd_replay(args: argparse.Namespace) -> None:
     else:
         metrics, traj = replay(result, args.seconds, keep_qpos=video is not None, command=command)
     summary = {"name": result.name, "gait": result.gait.name, "seconds": args.seconds, **metrics.row(0),
-               "steps_simulated": traj.steps_simulated}
+               "steps_simulated": traj.steps_simulated, "torso_pitch_deg": torso_pitch_deg(traj)}
     if command is not None:
         summary["command"] = list(command)
     if args.trials:
@@ -77,6 +77,9 @@ def cmd_replay(args: argparse.Namespace) -> None:
         print(f"{s['gait']} over {s['seconds']:g} s: {s['speed_mps']:.3f} m/s, {s['distance_m']:.2f} m along the "
               f"target, drift {s['drift_m']:.3f} m, heading change {s['heading_change_rad']:+.2f} rad ({s['yaw_rate_rps']:+.3f} rad/s), {fall}")
         print(f"fitness {s['fitness']:.3f}, cost of transport {s['cost_of_transport']:.2f}")
+        if s["torso_pitch_deg"] is not None:
+            low, median, high = s["torso_pitch_deg"]
+            print(f"torso pitch median {median:+.1f} deg (5-95 %: {low:+.1f} to {high:+.1f}; > 0 leans forward)")
         if "survived" in s:
             first = f", first fall at {s['first_fall_s']:.2f} s" if s["first_fall_s"] is not None else ""
             print(f"perturbed starts (joint angles + N(0, {s['sigma_rad']:g} rad), seed {s['trial_seed']}): survived "
@@ -108,7 +111,8 @@ def _add_replay(sub: argparse._SubParsersAction) -> None:
                         help="threads for the trials (default 2; the numbers do not depend on it)")
     parser.add_argument("--csv", metavar="PATH.csv", type=output("--csv", ".csv"),
                         help="write one row a control tick (10 ms) up to the fall or the end: t_s (from the end of "
-                             "the settle, so negative during it), torso x_m, y_m, z_m, yaw_rad, then each gait "
+                             "the settle, so negative during it), torso x_m, y_m, z_m, yaw_rad, roll_rad and pitch_rad (as "
+                             "the IMU's AngleX and AngleY: pitch > 0 leans forward), then each gait "
                              "joint's JOINT_command_rad and JOINT_angle_rad (the angle at the tick's end)")
 
 

@@ -36,6 +36,23 @@ class Controller(Protocol):
         ...
 
 
+class Recorded:
+    """A controller whose every tick's commands are kept (`sent`: one (rows, nu) array a tick), so
+    what a closed loop sent, which depends on its readings, can be tabulated after the run."""
+
+    def __init__(self, controller: Controller) -> None:
+        self.controller, self.rows, self.keys = controller, controller.rows, controller.keys
+        self.sent: list[np.ndarray] = []
+
+    def __call__(self, tick: int, readings: np.ndarray | None) -> np.ndarray:
+        command = self.controller(tick, readings)
+        self.sent.append(np.array(command, dtype=float))
+        return command
+
+    def stop(self) -> float:
+        return self.controller.stop()
+
+
 class CommandTable:
     """Servo commands fixed ahead, (ticks, nu), as a one-row open-loop `Controller` (a keyframe
     motion, a recorded run): tick k sends row k, the last row after the end."""

@@ -7,8 +7,10 @@ from pathlib import Path
 
 import numpy as np
 
+from gaitgen.control.base import Recorded
 from gaitgen.results import Result
 from gaitgen.sensing.posture import heading
+from gaitgen.sensing.sensors import torso_angles
 from gaitgen.sim.engine import closed_loop
 from gaitgen.sim.evaluate import Evaluator
 from gaitgen.sim.in_worlds import simulate
@@ -52,10 +54,16 @@ def replay_trials(result: Result, seconds: float, count: int, seed: int, workers
 
 
 def replay_commands(result: Result, seconds: float, command=None) -> tuple[Metrics, Trajectories, np.ndarray]:
-    """`replay` keeping every qpos, and the servo commands of the gait's joints per tick (ticks, joints)."""
+    """`replay` keeping every qpos, and the servo commands of the gait's joints per tick (ticks, joints):
+    made ahead for an open-loop gait, recorded as they were sent for one with feedback."""
     evaluator = Evaluator(result.robot, result.gait, result.oscillator, result.episode(seconds, command), workers=1)
     try:
         genes = result.genes[None]
+        if result.gait.closed_loop:  # its commands depend on its readings: kept as the loop sends them
+            config = evaluator.config
+            recorded = Recorded(evaluator.controller(genes, config))
+            traj = closed_loop(result.robot, recorded, config, evaluator.task, keep_qpos=True)
+            return evaluator.score(traj), traj, np.stack(recorded.sent)[:, 0, evaluator.joint_ids]
         traj = evaluator.trajectories(genes, keep_qpos=True)
         return evaluator.score(traj), traj, evaluator.commands(genes)[0][:, evaluator.joint_ids]
     finally:
@@ -80,8 +88,9 @@ def tick_table(result: Result, traj: Trajectories, commands: np.ndarray) -> tupl
     time = (step + 1 - traj.settle_steps) * traj.timestep
     joints = result.gait.joints
     angles = q[:, robot.qpos_index[robot.joint_ids(joints)]]
-    columns = ["t_s", "x_m", "y_m", "z_m", "yaw_rad"]
-    series = [time, q[:, 0], q[:, 1], q[:, 2], heading(q[:, 3:7])]
+    columns = ["t_s", "x_m", "y_m", "z_m", "yaw_rad", "roll_rad", "pitch_rad"]
+    roll, pitch, _ = torso_angles(q[:, 3:7].T)  # as the IMU's AngleX and AngleY read them (pitch > 0: leaning forward)
+    series = [time, q[:, 0], q[:, 1], q[:, 2], heading(q[:, 3:7]), roll, pitch]
     for j, joint in enumerate(joints):
         columns += [f"{joint}_command_rad", f"{joint}_angle_rad"]
         series += [commands[rows, j], angles[:, j]]
@@ -92,6 +101,17 @@ def write_csv(path: Path, columns: list[str], data: np.ndarray) -> None:
     text = io.StringIO()
     np.savetxt(text, data, delimiter=",", header=",".join(columns), comments="", fmt="%.9g")
     atomic_write(path, text.getvalue().encode())
+
+
+def torso_pitch_deg(traj: Trajectories, row: int = 0) -> list[float] | None:
+    """The torso's pitch after the settle, up to the fall: its 5th percentile, median and 95th, degrees
+    (> 0 leans forward, as the IMU's AngleY); how far a walk leans into its steps. None: no step."""
+    quats = traj.torso[row, traj.settle_steps :, 3:7]
+    quats = quats[np.isfinite(quats).all(axis=1)]
+    if not len(quats):
+        return None
+    pitch = np.degrees(torso_angles(quats.T)[1])
+    return [float(v) for v in np.percentile(pitch, [5, 50, 95])]
 
 
 def video_frames(traj: Trajectories, row: int = 0) -> list[np.ndarray]:
