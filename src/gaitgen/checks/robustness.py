@@ -193,7 +193,7 @@ def summarise(result: Result, rows: list[dict], seconds: float) -> dict:
         "servo_gain_range": band("servo_gain", GAIN), "max_delay_ms": _reach(group("delay"), DELAY_MS),
         "perturbed_starts": {"survived": sum(not r["fell"] for r in group("start")), "total": len(group("start")),
                              "sigma_rad": list(START_SIGMA_RAD)},
-        "falls_to": {way: sum(r["fell_to"] == way for r in rows) for way in LEANS},
+        "falls_to": {way: sum(r.get("fell_to") == way for r in rows) for way in LEANS},
         "cases": rows,
     }
 
