@@ -8,8 +8,11 @@ several seeds): median and minimum over them where there are several.
   after the request) and its drift over the 5 s after that;
 - goto: `gaitgen drive --goto 2,1,1.57`: fell, error, time;
 - the box's edges: one command held 12 s (EDGES), the velocity measured over the last 3 s;
+- the lean: `gaitgen replay RESULT --seconds 10 --command 0.2,0,0`'s torso pitch (5th percentile,
+  median, 95th, degrees; > 0 forward);
 - with --robustness, `gaitgen robustness RESULT` (the engine commanded its default, (0.2, 0, 0)):
-  cases survived of the suite.
+  cases survived of the suite, the largest push survived from each side, bump field survived and
+  crossed, slopes, and which way the cases fell.
 
     python benchmarks/walk_engine.py [RESULT ...] [--schedules 20] [--robustness] [--json]
 """
@@ -78,9 +81,11 @@ def figures(result: str, schedules: int, robustness: bool) -> dict:
     out = {"result": result, "random": {k: random[k] for k in ("schedules", "falls", "rms_vx", "rms_vy", "rms_yaw")},
            "start_stop": start_stop(result), "edges": edges(result)}
     out["goto"] = {k: v for k, v in _json("drive", "--goto", "2,1,1.57", "--engine", result).items() if k != "end_pose"}
+    out["torso_pitch_deg"] = _json("replay", result, "--seconds", "10", "--command", "0.2,0,0")["torso_pitch_deg"]
     if robustness:
         suite = _json("robustness", result)
-        out["robustness"] = {"survived": suite["survived"], "total": suite["total"]}
+        out["robustness"] = {k: suite[k] for k in ("survived", "total", "max_push_Ns", "max_bump_m", "max_bump_crossed_m",
+                                                   "max_slope_deg", "falls_to")}
     return out
 
 
