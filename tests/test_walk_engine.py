@@ -211,6 +211,30 @@ def test_the_lift_benchmark_gait_is_the_hard_worlds_gait_with_a_lift_on_the_knee
     assert {(joint, part) for joint, part, _, _ in gait.command.terms if part == "lift"} == {("left_knee", "lift")}
 
 
+def test_the_pitch_benchmark_gait_is_the_hard_worlds_gait_with_two_torso_pitch_reflexes() -> None:
+    """benchmarks/walk-pitch.toml (docs/results.md, "Torso-pitch reflexes"): the hard worlds' gait and
+    AngleY to the hip pitch and to the ankle pitch, nothing else changed."""
+    hard = load_gait(str(ROOT / "benchmarks" / "walk-worlds-hard.toml"))
+    pitch = load_gait(str(ROOT / "benchmarks" / "walk-pitch.toml"))
+    assert pitch.reflexes[: len(hard.reflexes)] == hard.reflexes
+    added = pitch.reflexes[len(hard.reflexes):]
+    assert [(r.signal, r.joints) for r in added] == [("AngleY", ("left_hip_pitch", "right_hip_pitch")),
+                                                      ("AngleY", ("left_ankle_pitch", "right_ankle_pitch"))]
+    assert pitch.world_ranges == hard.world_ranges and pitch.command == hard.command
+    variant = (ROOT / "benchmarks" / "walk-pitch.toml").read_text().splitlines()[4:]
+    base = (ROOT / "benchmarks" / "walk-worlds-hard.toml").read_text().splitlines()[2:]
+    assert [line for line in base if line not in variant] == []
+
+
+def test_the_around_lift_benchmark_gait_is_the_disc_s_gait_with_the_knee_s_and_the_ankle_s_lift() -> None:
+    variant = (ROOT / "benchmarks" / "walk-around-lift.toml").read_text().splitlines()[3:]
+    around = (ROOT / "benchmarks" / "walk-worlds-around.toml").read_text().splitlines()[2:]
+    assert [v for v in variant if ".lift." not in v] == around
+    gait = load_gait(str(ROOT / "benchmarks" / "walk-around-lift.toml"))
+    lifted = {joint for joint, part, _, _ in gait.command.terms if part == "lift"}
+    assert lifted == {"left_knee", "left_ankle_pitch"} and world_ranges(gait, 16.0).bump_field == "around"
+
+
 def test_a_lift_bends_the_knee_in_one_half_of_its_leg_s_step_and_its_followers_keep_the_foot_parallel() -> None:
     """`lift` (a half wave of the leg's clock, following as offsets do): knee + L max(x, 0), hip and
     ankle pitch - L/2 max(x, 0) on the leg whose clock is positive, nothing in the other half, and
