@@ -131,8 +131,9 @@ def select(cases: list[Case], name: str) -> list[Case]:
 def run_cases(result: Result, cases: list[Case], seconds: float, workers: int = 2,
               keep_qpos: bool = False) -> tuple[list[dict], Trajectories]:
     """Each case's outcome (name, group, value, direction, phase, fell, fall_time_s, distance_m,
-    drift_m, failure, fell_to: which way the torso leaned as it fell), and the trajectories (`steps_simulated`; with `keep_qpos` every step's qpos, for a
-    video). `result` may be a trained policy (`envs.policy`)."""
+    drift_m, failure, fell_to: which way the torso leaned as it fell), and the trajectories
+    (`steps_simulated`; with `keep_qpos` every step's qpos, for a video). `result` may be a trained
+    policy (`envs.policy`)."""
     robot = result.robot
     config, task = result.episode(seconds, result.walk_command), result.task(robot)
     worlds = [case.world for case in cases]
