@@ -23,15 +23,11 @@ jobs=${JOBS:-1}
 results=()
 mkdir -p "$runs"
 evolve() {  # side by side, each run's progress goes to its .err
-  local seed=$1 out=$runs/s$1 resume=""
+  local seed=$1 out=$runs/s$1 resume="" err=/dev/stderr
   [ -f "$out/checkpoint" ] && resume="--resume"
-  if [ "$jobs" -gt 1 ]; then
-    # shellcheck disable=SC2086
-    .venv/bin/gaitgen evolve "$gait" --seed "$seed" $options --out "$out" $resume --json > "$out.json" 2> "$out.err"
-  else
-    # shellcheck disable=SC2086
-    .venv/bin/gaitgen evolve "$gait" --seed "$seed" $options --out "$out" $resume --json > "$out.json"
-  fi
+  [ "$jobs" -gt 1 ] && err=$out.err
+  # shellcheck disable=SC2086
+  .venv/bin/gaitgen evolve "$gait" --seed "$seed" $options --out "$out" $resume --json > "$out.json" 2> "$err"
 }
 for seed in "${seeds[@]}"; do
   if [ "$jobs" -gt 1 ]; then

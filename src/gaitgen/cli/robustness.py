@@ -66,12 +66,15 @@ def _some_cases(args: argparse.Namespace, result) -> None:
 def _human_cases(s: dict[str, Any]) -> None:
     print(f"{s['gait']} ({s['name']}), {s['seconds']:g} s a case after the settle: {s['survived']} of {s['total']} "
           f"cases without a fall")
-    print(f"{'case':<32}{'outcome':>20}{'distance (m)':>14}")
-    for r in s["cases"]:
-        outcome = _outcome(r)
-        print(f"{r['name']:<32}{outcome:>20}{r['distance_m']:>14.2f}")
+    _case_table(s["cases"], 32)
     if "video" in s:
         print(f"wrote {s['video']} ({s['video_frames']} frames)")
+
+
+def _case_table(rows: list[dict], width: int) -> None:
+    print(f"{'case':<{width}}{'outcome':>20}{'distance (m)':>14}")
+    for r in rows:
+        print(f"{r['name']:<{width}}{_outcome(r):>20}{r['distance_m']:>14.2f}")
 
 
 def _outcome(r: dict) -> str:
@@ -100,11 +103,8 @@ def _human(s: dict[str, Any]) -> None:
     for direction, best in s["max_push_Ns"].items():
         cells = [_mark([r for r in pushes if r["direction"] == direction and r["value"] == v]) for v in impulses]
         print(f"{direction:<12}" + "".join(f"{c:>9}" for c in cells) + f"{best:>7g}")
-    print(f"\n{'case':<24}{'outcome':>20}{'distance (m)':>14}")
-    for r in cases:
-        if r["group"] not in ("push", "nominal"):
-            outcome = _outcome(r)
-            print(f"{r['name']:<24}{outcome:>20}{r['distance_m']:>14.2f}")
+    print()
+    _case_table([r for r in cases if r["group"] not in ("push", "nominal")], 24)
     slope = s["max_slope_deg"]
     print(f"\nmax bump {s['max_bump_m'] * 100:g} cm (crossed {s['max_bump_crossed_m'] * 100:g} cm); "
           f"max slope up {slope['up']:g}, down {slope['down']:g}, "

@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from gaitgen.sensing.sensors import torso_angles
+
 FALL_HEIGHT_FRACTION = 0.6
 FALL_TILT_RAD = np.deg2rad(50.0)
 
@@ -41,19 +43,12 @@ def heading_track(start: np.ndarray, quats: np.ndarray) -> np.ndarray:
 LEANS = ("forward", "left", "backward", "right")  # counter-clockwise from the torso's heading
 
 
-def lean(quat: np.ndarray) -> np.ndarray:
-    """Which way the torso leans: its up axis on the floor, in its own heading frame, (..., 2):
-    forward and leftward components (0, 0 upright), from (..., 4) wxyz quaternions."""
-    w, x, y, z = quat[..., 0], quat[..., 1], quat[..., 2], quat[..., 3]
-    up_x, up_y = 2.0 * (x * z + w * y), 2.0 * (y * z - w * x)
-    yaw = heading(quat)
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.stack([c * up_x + s * up_y, c * up_y - s * up_x], axis=-1)
-
-
 def lean_direction(quat: np.ndarray) -> str:
-    """The nearest of `LEANS` to where one torso pose (4,) leans: how a fall went."""
-    forward, left = lean(quat)
+    """The nearest of `LEANS` to where one torso pose (4,) leans: how a fall went. From its roll and
+    pitch as the IMU reads them (`sensors.torso_angles`, yaw first): in the heading's frame the up axis
+    leans cos(roll) sin(pitch) forward and -sin(roll) to the left."""
+    roll, pitch, _ = torso_angles(quat)
+    forward, left = np.cos(roll) * np.sin(pitch), -np.sin(roll)
     return LEANS[int(np.round(np.arctan2(left, forward) / (np.pi / 2))) % 4]
 
 
