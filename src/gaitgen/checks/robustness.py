@@ -199,6 +199,11 @@ def summarise(result: Result, rows: list[dict], seconds: float) -> dict:
     }
 
 
+def falls_text(falls_to: dict[str, int]) -> str:
+    """A summary's `falls_to` in words ("3 forward, 8 backward"), "none" without a fall."""
+    return ", ".join(f"{n} {way}" for way, n in falls_to.items() if n) or "none"
+
+
 def robustness(result: Result, seconds: float, workers: int = 2) -> dict:
     """Run the suite on one result: its summary (with `cases` and the wall time)."""
     started = time.perf_counter()

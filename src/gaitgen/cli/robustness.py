@@ -90,6 +90,8 @@ def _mark(rows: list[dict]) -> str:
 
 
 def _human(s: dict[str, Any]) -> None:
+    from gaitgen.checks.robustness import falls_text
+
     cases = s["cases"]
     nominal = cases[0]
     print(f"{s['gait']} ({s['name']}), {s['seconds']:g} s a case after the settle: {s['survived']} of {s['total']} "
@@ -116,7 +118,7 @@ def _human(s: dict[str, Any]) -> None:
     print(f"perturbed starts (joint angles + N(0, sigma), sigma {sigmas} rad): survived {starts['survived']} of "
           f"{starts['total']}")
     if any(s["falls_to"].values()):
-        print("falls, the way the torso went: " + ", ".join(f"{n} {way}" for way, n in s["falls_to"].items() if n))
+        print(f"falls, the way the torso went: {falls_text(s['falls_to'])}")
     print(f"wrote {s['files']['plot']}, {s['files']['csv']}, {s['files']['json']}")
 
 

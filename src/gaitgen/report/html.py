@@ -25,6 +25,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from gaitgen.checks.robustness import falls_text
 from gaitgen.errors import UsageError
 from gaitgen.evolve.files import fitness_figure
 from gaitgen.playback.tracking import plot_tracking, track
@@ -160,8 +161,7 @@ def _robustness_section(directory: Path) -> str:
         if "max_bump_crossed_m" in suite:  # summaries of earlier releases lack the newer figures
             summary["max bump crossed (m)"] = suite["max_bump_crossed_m"]
         if "falls_to" in suite:
-            summary["falls, the way the torso went"] = ", ".join(f"{n} {way}" for way, n in suite["falls_to"].items()
-                                                                 if n) or "none"
+            summary["falls, the way the torso went"] = falls_text(suite["falls_to"])
     except (KeyError, TypeError, AttributeError) as error:
         raise UsageError(f"report: {directory / 'robustness.json'} is not a gaitgen robustness summary "
                          f"({error.__class__.__name__}: {error})") from None
