@@ -60,14 +60,14 @@ def test_transfer_quick_prints_a_row_of_figures_per_setting() -> None:
     assert float(rows[0][3]) > 0.1 and rows[0][6] == "no", "the test walk walks at the 5 ms baseline"
 
 
-def test_foot_clearance_finds_the_high_stepping_robust_walk_lifting_its_feet_higher() -> None:
-    """frontal-robust (evolved over bump fields, it takes 1.5 cm) lifts its soles higher than the shipped
-    walk engine (it falls on 1.5 cm): the figure the bump cases hinge on. A bad command exits 2."""
-    done = run("benchmarks/foot_clearance.py", "frontal-robust", "walk", "--seconds", "6", "--skip", "2", "--json")
+def test_foot_clearance_finds_the_high_stepping_open_loop_walk_lifting_its_feet_higher() -> None:
+    """The open-loop frontal walk swings its soles about twice as high (27 mm) as the walk engine at
+    (0.2, 0, 0) (12 mm): the benchmark tells a high step from a low one. A bad command exits 2."""
+    done = run("benchmarks/foot_clearance.py", "frontal", "walk", "--seconds", "6", "--skip", "2", "--json")
     assert done.returncode == 0, done.stderr
-    robust, engine = json.loads(done.stdout)["rows"]
-    assert not robust["fell"] and not engine["fell"] and engine["command"] == [0.2, 0.0, 0.0]
-    assert set(robust["centre_p95_mm"]) == {"l_ankle_sole", "r_ankle_sole"}
-    assert min(robust["centre_p95_mm"].values()) > 1.5 * max(engine["centre_p95_mm"].values()) > 0
+    high, engine = json.loads(done.stdout)["rows"]
+    assert not high["fell"] and not engine["fell"] and engine["command"] == [0.2, 0.0, 0.0]
+    assert set(high["centre_p95_mm"]) == {"l_ankle_sole", "r_ankle_sole"}
+    assert min(high["centre_p95_mm"].values()) > 1.5 * max(engine["centre_p95_mm"].values()) > 0
     bad = run("benchmarks/foot_clearance.py", "walk", "--command", "0.1,0")
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "--command" in bad.stderr

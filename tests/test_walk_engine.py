@@ -28,6 +28,7 @@ from gaitgen.sim.evaluate import world_ranges
 ENGINE = "walk"  # the walk-engine result every test drives (a shipped name or a path)
 
 ROOT = Path(__file__).resolve().parents[1]
+NOMINAL = ROOT / "benchmarks" / "walk-nominal.toml"  # the walk gait shipped before the pitch reflexes and the worlds
 ENV = dict(os.environ, QI_LOG_LEVEL="silent")
 BOX: CommandBox = load_gait("walk").command
 
@@ -135,12 +136,12 @@ def test_surface_draws_a_share_of_commands_on_the_ellipsoid_and_zero_keeps_old_s
 
 
 def test_the_uniform_benchmark_gait_is_the_walk_gait_without_its_edge_draws() -> None:
-    """benchmarks/walk-uniform.toml (docs/results.md's uniformly trained seeds) is the shipped `walk`
-    gait with `surface = 0` and nothing else changed, so its figures speak of this engine."""
+    """benchmarks/walk-uniform.toml (docs/results.md's uniformly trained seeds) is the nominal floor's
+    walk gait with `surface = 0` and nothing else changed, so its figures speak of that engine."""
     variant = (ROOT / "benchmarks" / "walk-uniform.toml").read_text().splitlines()
-    shipped = (ROOT / "src" / "gaitgen" / "gaits" / "walk.toml").read_text().splitlines()
-    assert len(variant) == len(shipped)
-    assert [a for a, b in zip(variant, shipped) if a != b] == [v for v in variant if v.startswith("surface = 0.0 ")]
+    nominal = NOMINAL.read_text().splitlines()[3:]  # after its 3-line header
+    assert len(variant) == len(nominal)
+    assert [a for a, b in zip(variant, nominal) if a != b] == [v for v in variant if v.startswith("surface = 0.0 ")]
     box = load_gait(str(ROOT / "benchmarks" / "walk-uniform.toml")).command
     assert box.surface == 0.0 and BOX.surface == 0.3
 
@@ -148,9 +149,9 @@ def test_the_uniform_benchmark_gait_is_the_walk_gait_without_its_edge_draws() ->
 def test_the_wide_benchmark_gait_is_the_walk_gait_with_four_ranges_widened() -> None:
     """benchmarks/walk-wide.toml (docs/results.md) changes only the ranges its champions pressed against."""
     variant = (ROOT / "benchmarks" / "walk-wide.toml").read_text().splitlines()[3:]  # after its 3-line header
-    shipped = (ROOT / "src" / "gaitgen" / "gaits" / "walk.toml").read_text().splitlines()
-    assert len(variant) == len(shipped)
-    changed = [a.split("=")[0].strip() for a, b in zip(shipped, variant) if a != b]
+    nominal = NOMINAL.read_text().splitlines()[3:]  # after its 3-line header
+    assert len(variant) == len(nominal)
+    changed = [a.split("=")[0].strip() for a, b in zip(nominal, variant) if a != b]
     assert changed == ["left_hip_pitch", "left_hip_pitch.offset.vx", "left_hip_yaw.cos.yaw", "gain"]
     wide = load_gait(str(ROOT / "benchmarks" / "walk-wide.toml"))
     assert wide.offset_ranges["left_hip_pitch"] == (-0.30, 0.30) and wide.reflexes[1].gain_range == (-0.30, 0.30)
@@ -182,8 +183,8 @@ def test_score_after_s_reaches_the_task_and_moves_where_each_segment_is_scored(t
 
 def test_the_settle_benchmark_gait_is_the_walk_gait_scoring_from_half_a_second() -> None:
     variant = (ROOT / "benchmarks" / "walk-settle.toml").read_text().splitlines()[2:]  # after its 2-line header
-    shipped = (ROOT / "src" / "gaitgen" / "gaits" / "walk.toml").read_text().splitlines()
-    assert [v for v in variant if not v.startswith("score_after_s")] == shipped
+    nominal = NOMINAL.read_text().splitlines()[3:]  # after its 3-line header
+    assert [v for v in variant if not v.startswith("score_after_s")] == nominal
     assert load_gait(str(ROOT / "benchmarks" / "walk-settle.toml")).command.score_after_s == 0.5
 
 
@@ -192,10 +193,10 @@ def test_the_settle_benchmark_gait_is_the_walk_gait_scoring_from_half_a_second()
                           ("walk-worlds-hard", 2, (1.0, 3.0), (0.005, 0.02), "strip"),
                           ("walk-worlds-around", 2, (1.0, 3.0), (0.005, 0.02), "around")])
 def test_the_worlds_benchmark_gaits_are_the_walk_gait_in_two_worlds(name, header, pushes, bumps, field) -> None:
-    """benchmarks/walk-worlds*.toml (docs/results.md): the walk gait as shipped, then a [worlds] table."""
+    """benchmarks/walk-worlds*.toml (docs/results.md): the nominal floor's walk gait, then a [worlds] table."""
     variant = (ROOT / "benchmarks" / f"{name}.toml").read_text().splitlines()[header:]
-    shipped = (ROOT / "src" / "gaitgen" / "gaits" / "walk.toml").read_text().splitlines()
-    assert variant[: len(shipped)] == shipped and "[worlds]" in variant[len(shipped):]
+    nominal = NOMINAL.read_text().splitlines()[3:]  # after its 3-line header
+    assert variant[: len(nominal)] == nominal and "[worlds]" in variant[len(nominal):]
     gait = load_gait(str(ROOT / "benchmarks" / f"{name}.toml"))
     assert gait.worlds == 2 and gait.worlds_worst == 0
     ranges = dict(gait.world_ranges)
@@ -211,19 +212,20 @@ def test_the_lift_benchmark_gait_is_the_hard_worlds_gait_with_a_lift_on_the_knee
     assert {(joint, part) for joint, part, _, _ in gait.command.terms if part == "lift"} == {("left_knee", "lift")}
 
 
-def test_the_pitch_benchmark_gait_is_the_hard_worlds_gait_with_two_torso_pitch_reflexes() -> None:
-    """benchmarks/walk-pitch.toml (docs/results.md, "Torso-pitch reflexes"): the hard worlds' gait and
-    AngleY to the hip pitch and to the ankle pitch, nothing else changed."""
+def test_the_shipped_walk_gait_is_the_hard_worlds_gait_with_two_torso_pitch_reflexes() -> None:
+    """src/gaitgen/gaits/walk.toml (docs/results.md, "Torso-pitch reflexes"): benchmarks/walk-worlds-hard.toml's
+    gait and AngleY to the hip pitch and to the ankle pitch, nothing else changed but the header."""
     hard = load_gait(str(ROOT / "benchmarks" / "walk-worlds-hard.toml"))
-    pitch = load_gait(str(ROOT / "benchmarks" / "walk-pitch.toml"))
+    pitch = load_gait("walk")
     assert pitch.reflexes[: len(hard.reflexes)] == hard.reflexes
     added = pitch.reflexes[len(hard.reflexes):]
     assert [(r.signal, r.joints) for r in added] == [("AngleY", ("left_hip_pitch", "right_hip_pitch")),
                                                       ("AngleY", ("left_ankle_pitch", "right_ankle_pitch"))]
     assert pitch.world_ranges == hard.world_ranges and pitch.command == hard.command
-    variant = (ROOT / "benchmarks" / "walk-pitch.toml").read_text().splitlines()[4:]
-    base = (ROOT / "benchmarks" / "walk-worlds-hard.toml").read_text().splitlines()[2:]
-    assert [line for line in base if line not in variant] == []
+    shipped = (ROOT / "src" / "gaitgen" / "gaits" / "walk.toml").read_text().splitlines()
+    base = (ROOT / "benchmarks" / "walk-worlds-hard.toml").read_text().splitlines()
+    body = next(i for i, line in enumerate(base) if not line.startswith("#"))
+    assert [line for line in base[body:] if line not in shipped] == []
 
 
 def test_the_around_lift_benchmark_gait_is_the_disc_s_gait_with_the_knee_s_and_the_ankle_s_lift() -> None:
