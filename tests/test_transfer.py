@@ -185,6 +185,21 @@ def test_transfer_runs_a_closed_loop_gait_on_pybullets_sensors(robot) -> None:
         world.close()
 
 
+def test_a_walk_engine_transfers_on_its_default_command_in_both_engines(capsys) -> None:
+    """Both rows walk the engine's default (0.2, 0, 0): MuJoCo's is `replay --command` of it (it was
+    the validation schedule's, against PyBullet's one command: a ratio of two different walks)."""
+    from gaitgen.playback.replay import replay
+    from gaitgen.results import read_result
+
+    result = read_result("walk")
+    assert main(["transfer", "walk", "--engine", "pybullet", "--seconds", "3", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    metrics, _ = replay(result, 3.0, command=result.walk_command)
+    assert out["mujoco"] == {key: metrics.row(0)[key] for key in out["mujoco"]}
+    assert out["mujoco"]["speed_mps"] > 0.1 and out["pybullet"]["speed_mps"] > 0.1  # both walk forward
+    assert abs(out["mujoco"]["heading_change_rad"]) < 0.3
+
+
 def test_a_turning_gait_transfers_on_its_yaw_rate(capsys) -> None:
     assert main(["transfer", "turn-left", "--engine", "pybullet", "--seconds", "1", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)

@@ -33,8 +33,9 @@ def engine_row(metrics: Metrics) -> dict:
 
 
 def transfer(result: Result, seconds: float) -> dict:
-    """MuJoCo's replay and PyBullet's run of the same result, side by side."""
-    mujoco_metrics, _ = replay(result, seconds)
+    """MuJoCo's replay and PyBullet's run of the same result, side by side (a walk engine on its
+    default command in both: one way, as robustness and race walk it)."""
+    mujoco_metrics, _ = replay(result, seconds, command=result.walk_command)
     pybullet_metrics, _ = run_pybullet(result, seconds)
     mj, bullet = engine_row(mujoco_metrics), engine_row(pybullet_metrics)
     figure = "yaw_rate_rps" if result.gait.turn else "speed_mps"  # what the gait is scored on
