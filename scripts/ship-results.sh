@@ -17,8 +17,11 @@ seed=${SEED:-21}
 gaits=("$@")
 [ ${#gaits[@]} -gt 0 ] || gaits=(frontal lateral-left lateral-right turn-left turn-right frontal-feedback frontal-robust frontal-sprint walk t1:frontal)
 declare -A RUN_OPTIONS=([walk]="--population 24 --generations 250 --episode 16")
-# seed 21 evolves no walk on the T1 (it shuffles 0.15 m in 30 s and falls: not shipped); the T1's is seed 1
-declare -A SEED_OF=([t1:frontal]=1)
+# seed 21 evolves no walk on the T1 (it shuffles 0.15 m in 30 s and falls: not shipped); the T1's is seed 1.
+# The walk engine's seed 21 turns in place at 0.3 rad/s for 1.0 and hardly walks backward; seed 42 of the same
+# gait meets the same figures and turns at 0.6 (docs/results.md, "The walk engine"): it ships, seed 21 joins
+# the seeds no test uses
+declare -A SEED_OF=([t1:frontal]=1 [walk]=42)
 
 evolve() {  # evolve [ROBOT:]GAIT SEED OUT: a fresh run, or the rest of a killed one
   local options=${RUN_OPTIONS[$1]:-}

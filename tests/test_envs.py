@@ -292,9 +292,8 @@ def test_the_walk_engines_targets_as_actions_track_their_schedule() -> None:
     the robot tracks it, and the return is the Task's tracking fitness of the same commands."""
     import dataclasses
 
-    from gaitgen.envs.actions import JOINT_SCALE_RAD
-
-    env = WalkEnv(gait="walk", action="joints", episode_s=8.0)
+    scale = 1.0  # the engine bends its knees 0.62 rad past the stand pose: beyond the default 0.5's reach
+    env = WalkEnv(gait="walk", action="joints", episode_s=8.0, joint_scale_rad=scale)
     env.reset(seed=4)
     robot, schedule = env.batch.robot, env.batch.score.schedules[0]
     config = dataclasses.replace(env.batch.config, commands=schedule)
@@ -314,10 +313,15 @@ def test_the_walk_engines_targets_as_actions_track_their_schedule() -> None:
     engine = Recorded(read_result("walk").controller(robot, config))
     closed_loop(robot, engine, config, env.batch.task)
     joints = robot.joint_ids(env.batch.gait.joints)
-    actions = (np.array(engine.sent)[:, joints] - robot.stand_ctrl[joints]) / JOINT_SCALE_RAD
-    assert np.abs(actions).max() < 1.0  # every target within the action space's reach
+    actions = (np.array(engine.sent)[:, joints] - robot.stand_ctrl[joints]) / scale
+    assert 0.5 < np.abs(actions).max() < 1.0  # every target within the action space's reach, not the default's
     total, commands, fell, _ = _episode(env, iter(actions))
     traj = closed_loop(robot, CommandTable(commands), env.batch.config, env.batch.task)
     fitness = float(env.batch.task.score(traj, schedule).fitness[0])
     assert not fell and fitness > 0.3 and total == pytest.approx(fitness, rel=1e-9, abs=1e-12)
     env.close()
+
+
+def test_a_joint_scale_that_moves_nothing_is_refused_naming_it() -> None:
+    with pytest.raises(ValueError, match="joint_scale_rad"):
+        WalkEnv(joint_scale_rad=0.0)

@@ -36,7 +36,7 @@ from gaitgen.robots import RobotModel
 FREQUENCY_SCALE = 0.5  # action -1..1: the CPG's frequency x (1 - 0.5 .. 1 + 0.5)
 AMPLITUDE_SCALE = 0.5  # action -1..1: each oscillator's amplitude x (1 - 0.5 .. 1 + 0.5)
 OFFSET_RAD = 0.2  # action -1..1: each oscillator's offset shifted by -0.2 .. +0.2 rad
-JOINT_SCALE_RAD = 0.5  # action -1..1: each joint's target the stand pose's -0.5 .. +0.5 rad (then its range)
+JOINT_SCALE_RAD = 0.5  # action -1..1: each joint's target the stand pose's -0.5 .. +0.5 rad (then its range), by default
 _AFTER_SETTLE = 2**40  # a tick long past any settle: CommandShaper's own blend weight is exactly 1 there
 _STATE_PACKAGES = ("gaitgen.control", "gaitgen.cpg", "gaitgen.envs")
 
@@ -78,19 +78,21 @@ class RowShaper:
 
 
 class JointTargets:
-    """The "joints" action space: a position target a gait joint, the stand pose + `JOINT_SCALE_RAD` x
-    the action, shaped (the shaper keeps it in the joint's range)."""
+    """The "joints" action space: a position target a gait joint, the stand pose + `scale_rad` x the
+    action, shaped (the shaper keeps it in the joint's range). A crouched gait needs more than the
+    default's 0.5 rad: the shipped walk engine bends its knees 0.62 rad past the stand pose."""
 
     keys: tuple[str, ...] = ()
 
-    def __init__(self, robot: RobotModel, joint_ids: np.ndarray, rows: int, settle_s: float, ticks: np.ndarray) -> None:
-        self.rows, self.size = rows, joint_ids.size
+    def __init__(self, robot: RobotModel, joint_ids: np.ndarray, rows: int, settle_s: float, ticks: np.ndarray,
+                 scale_rad: float = JOINT_SCALE_RAD) -> None:
+        self.rows, self.size, self.scale_rad = rows, joint_ids.size, scale_rad
         self.shaper = RowShaper(CommandShaper(robot, joint_ids, rows, settle_s), ticks)
         self._stand = robot.stand_ctrl[joint_ids]
         self.targets = np.tile(self._stand, (rows, 1))
 
     def act(self, actions: np.ndarray) -> None:
-        self.targets = self._stand + JOINT_SCALE_RAD * np.minimum(np.maximum(actions, -1.0), 1.0)  # a clip
+        self.targets = self._stand + self.scale_rad * np.minimum(np.maximum(actions, -1.0), 1.0)  # a clip
 
     def observed(self) -> np.ndarray:
         return np.empty((self.rows, 0))

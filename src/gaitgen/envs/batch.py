@@ -16,7 +16,7 @@ import mujoco
 import numpy as np
 
 from gaitgen.control.timeline import EpisodeConfig
-from gaitgen.envs.actions import CpgModulation, JointTargets, restart_rows
+from gaitgen.envs.actions import JOINT_SCALE_RAD, CpgModulation, JointTargets, restart_rows
 from gaitgen.envs.physics import TickPhysics, observed_model
 from gaitgen.envs.reward import EpisodeScore
 from gaitgen.envs.tracking import TrackingScore
@@ -62,12 +62,13 @@ class Setup:
     drift_weight: float | None = None  # default: the gait's
     accelerometer: bool = True  # observed; False: only what every closed loop reads (a policy replay and
     # robustness can run, `envs.policy`)
+    joint_scale_rad: float = JOINT_SCALE_RAD  # "joints": an action of ±1 moves a target this far from the stand pose
 
     def check(self) -> None:
         if self.action not in ACTIONS:
             raise ValueError(f"action must be one of {', '.join(ACTIONS)}, got {self.action!r}")
-        if self.worlds < 1 or not self.episode_s > 0 or self.start_noise_rad < 0:
-            raise ValueError("worlds must be >= 1, episode_s > 0 and start_noise_rad >= 0")
+        if self.worlds < 1 or not self.episode_s > 0 or self.start_noise_rad < 0 or not self.joint_scale_rad > 0:
+            raise ValueError("worlds must be >= 1, episode_s > 0, start_noise_rad >= 0 and joint_scale_rad > 0")
 
 
 def resolve(setup: Setup, robot: RobotModel) -> tuple[Gait, Result | None, EpisodeConfig, Task]:
@@ -101,10 +102,10 @@ def observation_keys(setup: Setup, robot: RobotModel, gait: Gait) -> tuple[str, 
 
 
 def action_controller(robot: RobotModel, gait: Gait, result: Result | None, config: EpisodeConfig, rows: int,
-                      ticks: np.ndarray) -> JointTargets | CpgModulation:
+                      ticks: np.ndarray, joint_scale_rad: float = JOINT_SCALE_RAD) -> JointTargets | CpgModulation:
     """The controller a policy's actions drive: joint targets, or the modulated CPG of `result`."""
     if result is None:
-        return JointTargets(robot, robot.joint_ids(gait.joints), rows, config.settle_s, ticks)
+        return JointTargets(robot, robot.joint_ids(gait.joints), rows, config.settle_s, ticks, joint_scale_rad)
     return CpgModulation(result.controller(robot, config, rows), ticks)
 
 
@@ -145,7 +146,8 @@ class WalkBatch:
         self._at_rest: dict[int, np.ndarray] = {}  # a world's first readings from the exact keyframe
 
     def _controller(self, ticks: np.ndarray) -> JointTargets | CpgModulation:
-        return action_controller(self.robot, self.gait, self.result, self.config, self.rows, ticks)
+        return action_controller(self.robot, self.gait, self.result, self.config, self.rows, ticks,
+                                 self.setup.joint_scale_rad)
 
     def close(self) -> None:
         self.physics.close()

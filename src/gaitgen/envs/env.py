@@ -23,6 +23,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from gaitgen.envs.actions import JOINT_SCALE_RAD
 from gaitgen.envs.batch import Setup, WalkBatch
 
 _ONE = np.array([0])
@@ -38,9 +39,10 @@ class WalkEnv(gym.Env):
     def __init__(self, robot: str = "nao-h25", gait: str = "frontal", action: str = "joints", episode_s: float = 10.0,
                  worlds: int = 1, result: str | None = None, settle_s: float | None = None,
                  start_noise_rad: float = 0.0, heading_weight: float | None = None,
-                 drift_weight: float | None = None, accelerometer: bool = True, cold_start_s: float | None = None) -> None:
+                 drift_weight: float | None = None, accelerometer: bool = True,
+                 joint_scale_rad: float = JOINT_SCALE_RAD, cold_start_s: float | None = None) -> None:
         setup = Setup(robot, gait, action, episode_s, worlds, result, settle_s, start_noise_rad, heading_weight,
-                      drift_weight, accelerometer)
+                      drift_weight, accelerometer, joint_scale_rad)
         self.batch = WalkBatch(setup, rows=1, cold_start_s=cold_start_s)
         self.observation_keys = self.batch.observation_keys
         self.observation_space = spaces.Box(self.batch.low.astype(np.float32), self.batch.high.astype(np.float32),

@@ -52,7 +52,7 @@ class PolicyController:
         # a walk engine's policy observes the command of each tick: the episode's schedule
         self._commands = config.commands if gait.command is not None else None
         self._period = robot.biped.physics.control_period
-        self.inner = action_controller(robot, gait, result, config, rows, self._ticks)
+        self.inner = action_controller(robot, gait, result, config, rows, self._ticks, setup.joint_scale_rad)
         observed = sensor_keys(robot, accelerometer=False)
         self.keys = observed + tuple(k for k in self.inner.keys if k not in observed)
         self._observed, self._inner = columns(self.keys, observed), columns(self.keys, self.inner.keys)

@@ -28,6 +28,7 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from gaitgen.envs.actions import JOINT_SCALE_RAD
 from gaitgen.envs.batch import Setup, WalkBatch
 
 
@@ -39,7 +40,8 @@ class WalkVectorEnv(VectorEnv):
     def __init__(self, num_envs: int = 8, robot: str = "nao-h25", gait: str = "frontal", action: str = "joints",
                  episode_s: float = 10.0, worlds: int = 1, result: str | None = None, settle_s: float | None = None,
                  start_noise_rad: float = 0.0, heading_weight: float | None = None,
-                 drift_weight: float | None = None, accelerometer: bool = True, threads: int = 2,
+                 drift_weight: float | None = None, accelerometer: bool = True,
+                 joint_scale_rad: float = JOINT_SCALE_RAD, threads: int = 2,
                  autoreset_mode: AutoresetMode = AutoresetMode.NEXT_STEP) -> None:
         if num_envs < 1:
             raise ValueError(f"num_envs must be >= 1, got {num_envs}")
@@ -47,7 +49,7 @@ class WalkVectorEnv(VectorEnv):
             raise ValueError(f"autoreset_mode must be NEXT_STEP or SAME_STEP, got {autoreset_mode}")
         self.metadata = {**self.metadata, "autoreset_mode": autoreset_mode}
         setup = Setup(robot, gait, action, episode_s, worlds, result, settle_s, start_noise_rad, heading_weight,
-                      drift_weight, accelerometer)
+                      drift_weight, accelerometer, joint_scale_rad)
         self.batch = WalkBatch(setup, rows=num_envs, threads=threads)
         self.num_envs = num_envs
         self.observation_keys = self.batch.observation_keys
