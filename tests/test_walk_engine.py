@@ -28,7 +28,8 @@ from gaitgen.sim.evaluate import world_ranges
 ENGINE = "walk"  # the walk-engine result every test drives (a shipped name or a path)
 
 ROOT = Path(__file__).resolve().parents[1]
-NOMINAL = ROOT / "benchmarks" / "walk-nominal.toml"  # the walk gait shipped before the pitch reflexes and the worlds
+# the walk gait shipped before the pitch reflexes and the worlds, after its 3-line header: the base of the variants
+NOMINAL = (ROOT / "benchmarks" / "walk-nominal.toml").read_text().splitlines()[3:]
 ENV = dict(os.environ, QI_LOG_LEVEL="silent")
 BOX: CommandBox = load_gait("walk").command
 
@@ -139,9 +140,8 @@ def test_the_uniform_benchmark_gait_is_the_walk_gait_without_its_edge_draws() ->
     """benchmarks/walk-uniform.toml (docs/results.md's uniformly trained seeds) is the nominal floor's
     walk gait with `surface = 0` and nothing else changed, so its figures speak of that engine."""
     variant = (ROOT / "benchmarks" / "walk-uniform.toml").read_text().splitlines()
-    nominal = NOMINAL.read_text().splitlines()[3:]  # after its 3-line header
-    assert len(variant) == len(nominal)
-    assert [a for a, b in zip(variant, nominal) if a != b] == [v for v in variant if v.startswith("surface = 0.0 ")]
+    assert len(variant) == len(NOMINAL)
+    assert [a for a, b in zip(variant, NOMINAL) if a != b] == [v for v in variant if v.startswith("surface = 0.0 ")]
     box = load_gait(str(ROOT / "benchmarks" / "walk-uniform.toml")).command
     assert box.surface == 0.0 and BOX.surface == 0.3
 
@@ -149,9 +149,8 @@ def test_the_uniform_benchmark_gait_is_the_walk_gait_without_its_edge_draws() ->
 def test_the_wide_benchmark_gait_is_the_walk_gait_with_four_ranges_widened() -> None:
     """benchmarks/walk-wide.toml (docs/results.md) changes only the ranges its champions pressed against."""
     variant = (ROOT / "benchmarks" / "walk-wide.toml").read_text().splitlines()[3:]  # after its 3-line header
-    nominal = NOMINAL.read_text().splitlines()[3:]  # after its 3-line header
-    assert len(variant) == len(nominal)
-    changed = [a.split("=")[0].strip() for a, b in zip(nominal, variant) if a != b]
+    assert len(variant) == len(NOMINAL)
+    changed = [a.split("=")[0].strip() for a, b in zip(NOMINAL, variant) if a != b]
     assert changed == ["left_hip_pitch", "left_hip_pitch.offset.vx", "left_hip_yaw.cos.yaw", "gain"]
     wide = load_gait(str(ROOT / "benchmarks" / "walk-wide.toml"))
     assert wide.offset_ranges["left_hip_pitch"] == (-0.30, 0.30) and wide.reflexes[1].gain_range == (-0.30, 0.30)
@@ -183,8 +182,7 @@ def test_score_after_s_reaches_the_task_and_moves_where_each_segment_is_scored(t
 
 def test_the_settle_benchmark_gait_is_the_walk_gait_scoring_from_half_a_second() -> None:
     variant = (ROOT / "benchmarks" / "walk-settle.toml").read_text().splitlines()[2:]  # after its 2-line header
-    nominal = NOMINAL.read_text().splitlines()[3:]  # after its 3-line header
-    assert [v for v in variant if not v.startswith("score_after_s")] == nominal
+    assert [v for v in variant if not v.startswith("score_after_s")] == NOMINAL
     assert load_gait(str(ROOT / "benchmarks" / "walk-settle.toml")).command.score_after_s == 0.5
 
 
@@ -195,8 +193,7 @@ def test_the_settle_benchmark_gait_is_the_walk_gait_scoring_from_half_a_second()
 def test_the_worlds_benchmark_gaits_are_the_walk_gait_in_two_worlds(name, header, pushes, bumps, field) -> None:
     """benchmarks/walk-worlds*.toml (docs/results.md): the nominal floor's walk gait, then a [worlds] table."""
     variant = (ROOT / "benchmarks" / f"{name}.toml").read_text().splitlines()[header:]
-    nominal = NOMINAL.read_text().splitlines()[3:]  # after its 3-line header
-    assert variant[: len(nominal)] == nominal and "[worlds]" in variant[len(nominal):]
+    assert variant[: len(NOMINAL)] == NOMINAL and "[worlds]" in variant[len(NOMINAL):]
     gait = load_gait(str(ROOT / "benchmarks" / f"{name}.toml"))
     assert gait.worlds == 2 and gait.worlds_worst == 0
     ranges = dict(gait.world_ranges)

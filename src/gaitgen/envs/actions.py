@@ -85,7 +85,7 @@ class JointTargets:
     keys: tuple[str, ...] = ()
 
     def __init__(self, robot: RobotModel, joint_ids: np.ndarray, rows: int, settle_s: float, ticks: np.ndarray,
-                 scale_rad: float = JOINT_SCALE_RAD) -> None:
+                 scale_rad: float) -> None:
         self.rows, self.size, self.scale_rad = rows, joint_ids.size, scale_rad
         self.shaper = RowShaper(CommandShaper(robot, joint_ids, rows, settle_s), ticks)
         self._stand = robot.stand_ctrl[joint_ids]

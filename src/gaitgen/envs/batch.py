@@ -102,8 +102,9 @@ def observation_keys(setup: Setup, robot: RobotModel, gait: Gait) -> tuple[str, 
 
 
 def action_controller(robot: RobotModel, gait: Gait, result: Result | None, config: EpisodeConfig, rows: int,
-                      ticks: np.ndarray, joint_scale_rad: float = JOINT_SCALE_RAD) -> JointTargets | CpgModulation:
-    """The controller a policy's actions drive: joint targets, or the modulated CPG of `result`."""
+                      ticks: np.ndarray, joint_scale_rad: float) -> JointTargets | CpgModulation:
+    """The controller a policy's actions drive: joint targets (`Setup.joint_scale_rad` for an action of
+    ±1), or the modulated CPG of `result`."""
     if result is None:
         return JointTargets(robot, robot.joint_ids(gait.joints), rows, config.settle_s, ticks, joint_scale_rad)
     return CpgModulation(result.controller(robot, config, rows), ticks)
