@@ -198,6 +198,9 @@ def test_a_walk_engine_transfers_on_its_default_command_in_both_engines(capsys) 
     assert out["mujoco"] == {key: metrics.row(0)[key] for key in out["mujoco"]}
     assert out["mujoco"]["speed_mps"] > 0.1 and out["pybullet"]["speed_mps"] > 0.1  # both walk forward
     assert abs(out["mujoco"]["heading_change_rad"]) < 0.3
+    assert main(["transfer", "walk", "--engine", "pybullet", "--seconds", "1"]) == 0
+    header = capsys.readouterr().out.splitlines()[0]
+    assert "default command (vx, vy, yaw) = (" + ", ".join(f"{v:g}" for v in result.walk_command) + ")" in header
 
 
 def test_a_turning_gait_transfers_on_its_yaw_rate(capsys) -> None:

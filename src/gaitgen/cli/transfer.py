@@ -29,6 +29,8 @@ def cmd_transfer(args: argparse.Namespace) -> None:
     def human(s: dict[str, Any]) -> None:
         how = ("the same CPG and feedback, reading each engine's sensors every tick" if result.closed_loop
                else "the same open-loop commands in both engines")
+        if result.walk_command is not None:  # a walk engine walks one command in both, not its validation schedule
+            how += ", its default command (vx, vy, yaw) = (" + ", ".join(f"{v:g}" for v in result.walk_command) + ")"
         print(f"{s['gait']} ({s['name']}) over {s['seconds']:g} s, {how}")
         print(f"{'engine':<9}  {'speed (m/s)':>11}  {'distance (m)':>12}  {'drift (m)':>9}  {'heading (rad)':>13}  fall")
         for engine in ("mujoco", s["engine"]):

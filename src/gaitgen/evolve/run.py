@@ -11,8 +11,9 @@ an atomic checkpoint every generation, exact resume, and the run directory's fil
       plots/fitness.png        best and mean fitness per generation
       lock                     held (flock) by the process working in the directory
 
-best.json and history.csv are rewritten every generation and the plot at least every
-PLOT_EVERY_S seconds and at the end, so a run can be watched and an interrupted one replayed.
+history.csv is rewritten every generation, best.json every CHAMPION_EVERY_S and the plot every
+PLOT_EVERY_S seconds, all at the end, so a run can be watched and an interrupted one replayed; a
+validation that runs from t = 0 waits for the next champion pick (`evolve/validations.py`).
 """
 
 from __future__ import annotations
@@ -35,6 +36,7 @@ from gaitgen.evolve.config import RunConfig, differing_setting, resolved, resume
 from gaitgen.evolve.files import fitness_figure, read_checkpoint, run_lock, write_checkpoint, write_csv, write_toml
 from gaitgen.evolve.holdout import HOLDOUT_WORLDS, holdout_worlds, score_holdout
 from gaitgen.evolve.optimizers import make_optimizer
+from gaitgen.evolve.validations import pending, settle, validate_best
 from gaitgen.gaits import Gait, Genome, load_gait, parse_gait
 from gaitgen.plotting import save_png
 from gaitgen.results import result_data, write_result
@@ -119,6 +121,18 @@ def _generations(config: RunConfig, gait: Gait, genome: Genome, episode: Episode
     steps = int(history[-1].get("steps_simulated", 0)) if history else 0  # before this process (a resumed run)
     clock = time.perf_counter() - float(state["wall_s"])
     plotted = picked = -np.inf
+
+    def first_world(generation: int):
+        return (generation_worlds(config, gait, generation) or (None,))[0]
+
+    def save(generations_done: int) -> None:  # the checkpoint (atomic) and history.csv
+        write_checkpoint(out / "checkpoint", {
+            "config": resume_view(config), "generation": generations_done,
+            "optimizer": optimizer.state(), "history": history, "archive": archive,
+            "evaluations": evaluations, "wall_s": time.perf_counter() - clock,
+        })
+        write_csv(out / "history.csv", history)
+
     for generation in range(done, config.generations):
         if config.budget_s is not None and time.perf_counter() - clock >= config.budget_s:
             break  # the wall-time budget is spent: the run ends as if this were its last generation
@@ -129,13 +143,12 @@ def _generations(config: RunConfig, gait: Gait, genome: Genome, episode: Episode
         metrics = evaluator(genes)
         optimizer.tell(metrics.fitness)
         best = int(np.argmax(metrics.fitness))
-        checked = evaluator.validate(best, config.validate_s)  # the training episode, continued
         evaluations += len(genes) + 1
         archive.append({
             "generation": generation,
             "genes": genes[best].tolist(),
             "metrics": metrics.row(best),
-            "validation": checked.row(0),
+            "validation": validate_best(evaluator, best, config.validate_s),  # None: waits for `settle`
         })
         failures = [f for f in metrics.failure if f]
         history.append({
@@ -144,19 +157,17 @@ def _generations(config: RunConfig, gait: Gait, genome: Genome, episode: Episode
             "best": float(metrics.fitness[best]),
             "mean": float(metrics.fitness.mean()),
             "std": float(metrics.fitness.std()),
-            "best_validated": max(a["validation"]["fitness"] for a in archive),
+            "best_validated": np.nan if pending(archive) else max(a["validation"]["fitness"] for a in archive),
             "failed": len(failures),
             "failure": failures[0] if failures else "",
             "wall_s": round(time.perf_counter() - clock, 3),
             "steps_simulated": steps + evaluator.steps_simulated,  # physics steps so far, validations included
         })
-        write_checkpoint(out / "checkpoint", {
-            "config": resume_view(config), "generation": generation + 1,
-            "optimizer": optimizer.state(), "history": history, "archive": archive,
-            "evaluations": evaluations, "wall_s": time.perf_counter() - clock,
-        })
-        write_csv(out / "history.csv", history)
-        if time.perf_counter() - picked >= CHAMPION_EVERY_S:  # the checks cost episodes: not every generation
+        due = time.perf_counter() - picked >= CHAMPION_EVERY_S  # the checks cost episodes: not every generation
+        if due:
+            settle(evaluator, archive, history, config.validate_s, first_world)
+        save(generation + 1)
+        if due:
             _write_best(config, gait, genome, episode, archive, out,
                         checker(evaluator, config.seed, config.validate_s, False, gait), evaluator)
             picked = time.perf_counter()
@@ -167,6 +178,9 @@ def _generations(config: RunConfig, gait: Gait, genome: Genome, episode: Episode
             report(Progress(generation + 1, config.generations, history[-1]["best"], history[-1]["mean"],
                             max(h["best"] for h in history), (len(genes) + 1) / (time.perf_counter() - started),
                             time.perf_counter() - clock))
+    if pending(archive):  # the last generations' validations, before anything ranks them
+        settle(evaluator, archive, history, config.validate_s, first_world)
+        save(len(archive))
     if (config.worlds or 1) > 1 and archive:  # the champion of a run in worlds: the best in held-out ones
         score_holdout(evaluator, holdout_worlds(config.seed, gait, config.episode_s), archive)
     # the final choice: the checks of every generation and the long episode (`evolve/champion.py`)

@@ -121,15 +121,18 @@ class StateSensors:
 
     def at_rest(self, models: list[mujoco.MjModel], state: np.ndarray) -> np.ndarray:
         """Each row's readings of its reset state (rows, nstate) in its own model (one a row, the same
-        object for rows that share one): what a closed loop reads before its first tick."""
+        object for rows that share one): what a closed loop reads before its first tick. Computed once
+        for each model and start, so a row reads its own start (a perturbed trial, a generation's
+        start) whatever rows share its batch."""
         out, seen = np.empty((state.shape[0], len(self.keys))), {}
         for row, model in enumerate(models):
-            if id(model) not in seen:
+            key = (id(model), state[row].tobytes())
+            if key not in seen:
                 data = mujoco.MjData(model)
                 mujoco.mj_setState(model, data, state[row], FULL)
                 mujoco.mj_forward(model, data)
-                seen[id(model)] = self.read(state[row : row + 1], data.sensordata[None])[0]
-            out[row] = seen[id(model)]
+                seen[key] = self.read(state[row : row + 1], data.sensordata[None])[0]
+            out[row] = seen[key]
         return out
 
 

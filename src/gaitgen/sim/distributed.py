@@ -146,6 +146,21 @@ class RayEvaluator:
         finally:
             self.worlds = worlds
 
+    def continues(self, index: int, episode_s: float) -> bool:
+        """Never: a worker's trajectories stay on its node, so every validation runs from t = 0
+        (`validate_again` runs many at once)."""
+        return False
+
+    def validate_again(self, genes: np.ndarray, firsts: list | None, episode_s: float) -> Metrics:
+        """Candidates (rows, n) from t = 0, row i in `firsts[i]` (None: no worlds), one task a row, all
+        submitted before any is awaited (as `Evaluator.validate_again`)."""
+        genes, config = np.atleast_2d(genes), dataclasses.replace(self.config, episode_s=episode_s)
+        worlds = [() if firsts is None else (first,) for first in (firsts or [None] * len(genes))]
+        refs = [self._task.remote(self.spec, genes[k : k + 1], config, worlds[k]) for k in range(len(genes))]
+        results = [self._get(ref, slice(k, k + 1)) for k, ref in enumerate(refs)]
+        self.steps_simulated += sum(steps for _, steps in results)
+        return merge([metrics for metrics, _ in results])
+
     def trials(self, genes: np.ndarray, episode_s: float, count: int, key: list[int],
                sigma_rad: float = SIGMA_RAD) -> Metrics:
         """A champion's perturbed starts, run here on the head (a few episodes; the numbers of the

@@ -143,11 +143,20 @@ class Evaluator:
         k, population = len(worlds), len(genes)
         rows_worlds = [world for _ in range(population) for world in worlds]
         if self.gait.closed_loop:
-            traj = simulate(self.robot, rows_worlds, config, self.task, workers=self.engine.workers,
-                            controllers=lambda rows: self.controller(genes[rows // k], config))
+            return self.in_rows(np.repeat(genes, k, axis=0), rows_worlds, config)
+        commands = np.repeat(self.commands(genes, config), k, axis=0)
+        traj = simulate(self.robot, rows_worlds, config, self.task, commands=commands, workers=self.engine.workers)
+        self.steps_simulated += traj.steps_simulated
+        return traj
+
+    def in_rows(self, genes: np.ndarray, worlds: list[World], config: EpisodeConfig) -> Trajectories:
+        """Candidate i of `genes` (rows, n) in `worlds[i]`: one row each, in one batch."""
+        if self.gait.closed_loop:
+            traj = simulate(self.robot, worlds, config, self.task, workers=self.engine.workers,
+                            controllers=lambda rows: self.controller(genes[rows], config))
         else:
-            commands = np.repeat(self.commands(genes, config), k, axis=0)
-            traj = simulate(self.robot, rows_worlds, config, self.task, commands=commands, workers=self.engine.workers)
+            traj = simulate(self.robot, worlds, config, self.task, commands=self.commands(genes, config),
+                            workers=self.engine.workers)
         self.steps_simulated += traj.steps_simulated
         return traj
 
@@ -190,22 +199,47 @@ class Evaluator:
     def validate(self, index: int, episode_s: float) -> Metrics:
         """Candidate `index` of the last call over `episode_s` seconds in the first world of the call
         (the nominal floor, from the generation's start: the exact keyframe when the call had no
-        worlds), its training episode continued where that is the same physics (open loop, one world
-        with nothing but a start of its own, no tau schedule, no fall yet), else run again."""
+        worlds), its training episode continued where that is the same physics (`continues`), else
+        run again (`validate_again`)."""
         if self._last is None:
             raise RuntimeError("validate() before any evaluation")
         genes, config, earlier = self._last
         # a walk engine validates on the validation schedule, not on its generation's training one
         longer = dataclasses.replace(self.config if self.gait.command else config, episode_s=episode_s)
+        if not self.continues(index, episode_s):
+            return self._again(genes[index : index + 1], self.worlds[:1] or None, longer)
         row = earlier.rows(np.array([index]))
-        first = self.worlds[0] if self.worlds else World()
-        plain = dataclasses.replace(first, start=None) == World() and len(self.worlds) <= 1
-        if row.fall_step[0] >= 0 or episode_s < config.episode_s or self.gait.closed_loop or config.tau_factors or not plain:
-            if not self.worlds:
-                return self(genes[index : index + 1], longer)
-            return self.score(self.in_each(genes[index : index + 1], (first,), longer), longer)
         start_tick = int(row.chunk_step[0]) // self.robot.control_substeps
         traj = self.engine.simulate(self.commands(genes[index : index + 1], longer)[:, start_tick:], longer, self.task,
                                     resume=row)
         self.steps_simulated += traj.steps_simulated
         return self.score(traj, longer)
+
+    def continues(self, index: int, episode_s: float) -> bool:
+        """Whether `validate(index, episode_s)` continues candidate `index`'s training episode (open
+        loop, one world with nothing but a start of its own, no tau schedule, no fall yet): cheap,
+        so done at once; the others are the same episode from t = 0 (`validate_again`)."""
+        if self._last is None:
+            raise RuntimeError("validate() before any evaluation")
+        _, config, earlier = self._last
+        first = self.worlds[0] if self.worlds else World()
+        plain = dataclasses.replace(first, start=None) == World() and len(self.worlds) <= 1
+        fell = earlier.fall_step[index] >= 0
+        return not (fell or episode_s < config.episode_s or self.gait.closed_loop or config.tau_factors or not plain)
+
+    def validate_again(self, genes: np.ndarray, firsts: list[World] | None, episode_s: float) -> Metrics:
+        """Candidates (rows, n) over `episode_s` from t = 0 on the evaluator's timeline, row i in
+        `firsts[i]` (its generation's first world; None: no worlds, the exact keyframe): the
+        validations `validate` runs again, several generations' in one batch (a run's champion
+        picks wait for them), each row's numbers those it has alone (every row runs on its own)."""
+        return self._again(np.atleast_2d(genes), firsts, dataclasses.replace(self.config, episode_s=episode_s))
+
+    def _again(self, genes: np.ndarray, firsts: list[World] | tuple[World, ...] | None,
+               longer: EpisodeConfig) -> Metrics:
+        if firsts is not None:
+            return self.score(self.in_rows(genes, list(firsts), longer), longer)
+        saved, longer = self._last, self._config(longer)  # no worlds: the plain episode; the last call's kept
+        try:
+            return self.score(self.trajectories(genes, longer), longer)
+        finally:
+            self._last = saved
