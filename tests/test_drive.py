@@ -40,7 +40,7 @@ def _own_steps(driver: steer.Driver) -> np.ndarray:
     own = np.zeros(len(driver.joints))
     for result in drive_commands().values():
         steps = np.abs(np.diff(trajectory(result.cpg(), 600, DT)[0], axis=0)).max(axis=0)
-        for joint, step in zip(result.gait.joints, steps):
+        for joint, step in zip(map(ROBOT.biped.resolve, result.gait.joints), steps):  # gait files name joints by role
             own[driver.joints.index(joint)] = max(own[driver.joints.index(joint)], step)
     return own
 
@@ -79,7 +79,7 @@ def test_a_gait_runs_on_its_own_limit_cycle_and_the_driver_sends_what_the_robot_
     assert ((sent >= ROBOT.ctrl_low - 1e-12) & (sent <= ROBOT.ctrl_high + 1e-12)).all()
     assert (np.abs(np.diff(sent, axis=0)) <= ROBOT.max_speed * DT + 1e-12).all()
     result = drive_commands()["left"]
-    own = np.array(raw)[-1000:, [driver.joints.index(j) for j in result.gait.joints]]
+    own = np.array(raw)[-1000:, [driver.joints.index(ROBOT.biped.resolve(j)) for j in result.gait.joints]]
     alone = trajectory(result.cpg(), 1500, DT)[0, -1000:]
     for j in range(own.shape[1]):
         assert amplitude(own[:, j]) == pytest.approx(amplitude(alone[:, j]), rel=0.02)

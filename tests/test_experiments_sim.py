@@ -98,7 +98,7 @@ def test_sprint_runs_a_result_on_the_schedule_beside_the_plain_walk(frontal, tmp
     _assert_png(tmp_path / "sprint.png")
     rows = _rows(tmp_path / "sprint.csv")
     assert len(rows) == 50 + 3 * 500
-    assert {"run0_speed_mps", "frontal_frequency_hz", "frontal_LHipPitch_cpg_rad"} <= rows[0].keys()
+    assert {"run0_speed_mps", "frontal_frequency_hz", "frontal_left_hip_pitch_cpg_rad"} <= rows[0].keys()
 
 
 @pytest.mark.parametrize("kind", ["limit-cycle", "sine", "fourier"])

@@ -52,7 +52,7 @@ def test_a_gait_with_feedback_tabulates_the_commands_its_loop_sent(tmp_path, cap
     data = np.loadtxt(path, delimiter=",", skiprows=1)
     header = path.read_text().splitlines()[0].split(",")
     assert len(data) == tabled["csv_rows"] and data[-1, 1] == pytest.approx(plain["distance_m"], abs=1e-8)
-    knee = data[:, header.index("LKneePitch_command_rad")]
+    knee = data[:, header.index("left_knee_command_rad")]  # named as the gait file names it
     assert np.ptp(knee) > 0.1 and data[data[:, 0] > 1.0, 6].mean() > 0.2  # it swings, crouched and leaning forward
     low, median, high = plain["torso_pitch_deg"]  # the summary's lean: the table's pitch after the settle
     after = np.degrees(data[data[:, 0] > 0.0, 6])
