@@ -51,19 +51,11 @@ def test_a_second_process_is_refused_and_ctrl_c_says_how_to_resume(tmp_path: Pat
     assert json.loads((out / "best.json").read_text())["gait"]["name"] == "frontal"
 
 
-def test_resume_from_the_directory_alone_ends_as_an_uninterrupted_run(tmp_path: Path, capsys) -> None:
+def test_resume_from_the_directory_alone_ends_as_an_uninterrupted_run(tmp_path: Path, capsys, interrupted) -> None:
     reference = tmp_path / "reference"
     evolve(CONFIG, reference)
     out = tmp_path / "run"
-
-    def stop_after_two(progress) -> None:
-        if progress.generation == 2:
-            raise KeyboardInterrupt
-
-    try:
-        evolve(CONFIG, out, report=stop_after_two)
-    except KeyboardInterrupt:
-        pass
+    interrupted(CONFIG, out, 2)
     assert len(_rows(out / "history.csv")) == 2
     assert json.loads((out / "best.json").read_text())["generation"] <= 1  # written each generation
     assert (out / "plots" / "fitness.png").is_file()

@@ -47,7 +47,8 @@ def test_validations_run_together_give_each_candidate_its_numbers_alone(robot) -
         evaluator.close()
 
 
-def test_a_run_s_waiting_validations_end_in_its_files_and_survive_an_interrupt(tmp_path: Path, capsys) -> None:
+def test_a_run_s_waiting_validations_end_in_its_files_and_survive_an_interrupt(tmp_path: Path, capsys,
+                                                                               interrupted) -> None:
     reference = tmp_path / "reference"
     evolve(CONFIG, reference)
     state = read_checkpoint(reference / "checkpoint")
@@ -65,15 +66,7 @@ def test_a_run_s_waiting_validations_end_in_its_files_and_survive_an_interrupt(t
     assert [h["best_validated"] for h in history] == running.tolist()
 
     out = tmp_path / "run"
-
-    def stop_after_two(progress) -> None:
-        if progress.generation == 2:
-            raise KeyboardInterrupt
-
-    try:
-        evolve(CONFIG, out, report=stop_after_two)
-    except KeyboardInterrupt:
-        pass
+    interrupted(CONFIG, out, 2)
     stopped = read_checkpoint(out / "checkpoint")
     assert stopped["archive"][1]["validation"] is None  # generation 1's waits for the next pick
     assert math.isnan(stopped["history"][1]["best_validated"])

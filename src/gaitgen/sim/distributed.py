@@ -101,10 +101,8 @@ class RayEvaluator:
         self.config = config
         self.chunk_size = chunk_size
         self.steps_simulated = 0
-        self._last: tuple[np.ndarray, EpisodeConfig] | None = None
         self.worlds: tuple = ()  # set per generation by the run, sent with every task
         self.schedule: tuple = ()  # a walk engine's training commands, set per generation (as `Evaluator.schedule`)
-        self._command_gait = gait.command is not None
         self._task = self._ray.remote(num_cpus=1, max_retries=max_retries)(evaluate_chunk)
         self._local: Evaluator | None = None  # for the champion's checks (`trials`, `nominal`)
 
@@ -129,33 +127,18 @@ class RayEvaluator:
         refs = [self._task.remote(self.spec, genes[part], config, self.worlds) for part in parts]
         results = [self._get(ref, part) for ref, part in zip(refs, parts)]
         self.steps_simulated += sum(steps for _, steps in results)
-        self._last = (genes, config)
         return merge([metrics for metrics, _ in results])
 
-    def validate(self, index: int, episode_s: float) -> Metrics:
-        """Candidate `index` of the last call over a longer episode in the call's first world, simulated
-        in one task from t = 0 (the local `Evaluator` continues the stored episode instead where it
-        can; both give the same numbers, but a worker's trajectories stay on its node)."""
-        if self._last is None:
-            raise RuntimeError("validate() before any evaluation")
-        genes, config = self._last
-        worlds, self.worlds = self.worlds, self.worlds[:1]
-        try:
-            base = self.config if self._command_gait else config  # a walk engine validates on the validation schedule
-            return self(genes[index : index + 1], dataclasses.replace(base, episode_s=episode_s))
-        finally:
-            self.worlds = worlds
-
     def continues(self, index: int, episode_s: float) -> bool:
-        """Never: a worker's trajectories stay on its node, so every validation runs from t = 0
-        (`validate_again` runs many at once)."""
+        """Never: a worker's trajectories stay on its node, so every validation runs from t = 0, many
+        at once (`validate_again`; the run asks `validate` only of an evaluator that continues)."""
         return False
 
     def validate_again(self, genes: np.ndarray, firsts: list | None, episode_s: float) -> Metrics:
         """Candidates (rows, n) from t = 0, row i in `firsts[i]` (None: no worlds), one task a row, all
         submitted before any is awaited (as `Evaluator.validate_again`)."""
         genes, config = np.atleast_2d(genes), dataclasses.replace(self.config, episode_s=episode_s)
-        worlds = [() if firsts is None else (first,) for first in (firsts or [None] * len(genes))]
+        worlds = [()] * len(genes) if firsts is None else [(first,) for first in firsts]
         refs = [self._task.remote(self.spec, genes[k : k + 1], config, worlds[k]) for k in range(len(genes))]
         results = [self._get(ref, slice(k, k + 1)) for k, ref in enumerate(refs)]
         self.steps_simulated += sum(steps for _, steps in results)

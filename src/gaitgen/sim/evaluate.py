@@ -201,12 +201,11 @@ class Evaluator:
         (the nominal floor, from the generation's start: the exact keyframe when the call had no
         worlds), its training episode continued where that is the same physics (`continues`), else
         run again (`validate_again`)."""
-        if self._last is None:
-            raise RuntimeError("validate() before any evaluation")
+        continues = self.continues(index, episode_s)  # raises before any evaluation
         genes, config, earlier = self._last
         # a walk engine validates on the validation schedule, not on its generation's training one
         longer = dataclasses.replace(self.config if self.gait.command else config, episode_s=episode_s)
-        if not self.continues(index, episode_s):
+        if not continues:
             return self._again(genes[index : index + 1], self.worlds[:1] or None, longer)
         row = earlier.rows(np.array([index]))
         start_tick = int(row.chunk_step[0]) // self.robot.control_substeps
